@@ -1,0 +1,99 @@
+//! Encoding and decoding allocate nothing, counted by a global allocator (this test binary's).
+
+#![allow(unsafe_code, reason = "a counting GlobalAlloc must be unsafe")]
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use rhythm_wire::{Control, Datagram, InputSample, JointTargets, MAX_DATAGRAM, Message};
+
+use crate::fixtures;
+
+struct Counting;
+
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count() {
+    // `try_with`: the allocator also runs while thread-locals are being torn down.
+    let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+}
+
+// SAFETY: defers every operation to `System` unchanged; counting touches only a const-initialised
+// thread-local `Cell`, which never allocates.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count();
+        // SAFETY: the caller's contract is passed on.
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        count();
+        // SAFETY: as above.
+        unsafe { System.alloc_zeroed(layout) }
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count();
+        // SAFETY: as above.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: as above.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+fn allocations_in(f: impl FnOnce()) -> usize {
+    let before = ALLOCATIONS.with(Cell::get);
+    f();
+    ALLOCATIONS.with(Cell::get) - before
+}
+
+#[test]
+fn the_counter_sees_allocations() {
+    assert!(allocations_in(|| drop(std::hint::black_box(vec![1u8]))) >= 1);
+}
+
+#[test]
+fn encode_and_decode_allocate_nothing() {
+    let prepared: Vec<_> = fixtures::datagrams()
+        .into_iter()
+        .map(|(d, key)| {
+            let bytes = fixtures::encode(&d, key.as_ref());
+            (d, key, bytes)
+        })
+        .collect();
+    let sample = fixtures::input_sample();
+    let targets = fixtures::joint_targets();
+    let unsigned = fixtures::encode(&fixtures::control_save().into(), None);
+    let key = fixtures::key();
+    let mut buf = [0u8; MAX_DATAGRAM];
+    let n = allocations_in(|| {
+        for (datagram, key, bytes) in &prepared {
+            let len = datagram.encode(&mut buf, key.as_ref()).unwrap();
+            assert_eq!(
+                Datagram::decode(&buf[..len], key.as_ref()).as_ref(),
+                Ok(datagram)
+            );
+            // Rejections too: a flood of bad datagrams must not touch the heap either.
+            assert!(Datagram::decode(&bytes[..len - 1], key.as_ref()).is_err());
+            let mut bad = [0u8; MAX_DATAGRAM];
+            bad[..len].copy_from_slice(bytes);
+            bad[len - 1] ^= 0x55;
+            let _ = std::hint::black_box(Datagram::decode(&bad[..len], key.as_ref()));
+        }
+        let len = sample.encode(&mut buf).unwrap();
+        assert!(InputSample::decode(&buf[..len]).is_ok());
+        let len = targets.encode(&mut buf).unwrap();
+        assert!(JointTargets::decode(&buf[..len]).is_ok());
+        assert!(Control::decode(&unsigned, Some(&key)).is_err());
+    });
+    assert_eq!(n, 0, "encoding or decoding allocated {n} times");
+}

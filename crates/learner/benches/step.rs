@@ -1,0 +1,57 @@
+//! Cost of one learner tick: learning and replay, one DOF and 64 DOF, per canonical system.
+//!
+//! `cargo bench -p rhythm-learner --bench step`. The learner keeps learning a periodic signal
+//! across iterations (as in the daemon), so every iteration is a steady-state tick.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use rhythm_learner::params::CanonicalKind;
+use rhythm_learner::signals::Signal;
+use rhythm_learner::{Learner, LearnerParams, Mode};
+use std::hint::black_box;
+
+/// One period (1 s) of the Fig. 8 signal per DOF, phase-shifted across DOF.
+fn samples(params: &LearnerParams, n_dof: usize) -> Vec<Vec<f64>> {
+    (0..(1.0 / params.dt).round() as usize)
+        .map(|k| {
+            let t = k as f64 * params.dt;
+            (0..n_dof)
+                .map(|d| Signal::Fig8.value(t + 0.1 * d as f64))
+                .collect()
+        })
+        .collect()
+}
+
+fn bench_system(c: &mut Criterion, name: &str, params: &LearnerParams) {
+    for n_dof in [1usize, 64] {
+        let samples = samples(params, n_dof);
+        let mut learner = Learner::new(params, n_dof).unwrap();
+        for _ in 0..10 {
+            for s in &samples {
+                learner.step(Some(s)).unwrap();
+            }
+        }
+        let mut k = 0usize;
+        c.bench_function(&format!("learn_step/{name}/dof{n_dof}"), |b| {
+            b.iter(|| {
+                learner.step(Some(black_box(&samples[k]))).unwrap();
+                k = (k + 1) % samples.len();
+            })
+        });
+        learner.set_mode(Mode::Replay);
+        c.bench_function(&format!("replay_step/{name}/dof{n_dof}"), |b| {
+            b.iter(|| {
+                learner.step(None).unwrap();
+                black_box(learner.y(0))
+            })
+        });
+    }
+}
+
+fn bench_steps(c: &mut Criterion) {
+    let mut params = LearnerParams::default();
+    params.canonical.system = CanonicalKind::Pool;
+    bench_system(c, "pool", &params);
+}
+
+criterion_group!(benches, bench_steps);
+criterion_main!(benches);

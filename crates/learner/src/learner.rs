@@ -1,0 +1,471 @@
+//! The learner: canonical systems and output systems of several DOF, stepped together tick by tick.
+//!
+//! One [`Learner::step`] is one tick of dt. In [`Mode::Learn`] with a demonstration sample, each
+//! clock's canonical system adapts to its DOF's sample and each output system learns its weights;
+//! without a sample (no demonstration) the clocks run free and learning pauses. In
+//! [`Mode::Replay`] each clock is the phase oscillator of eqs. (6)–(7) at a modulable Ω.
+//!
+//! Within a tick, the order is: step each canonical system and record the tick's (Ω, Φ at the
+//! tick's middle, kernel activations there), once per clock; learn each DOF's weights from its
+//! derivative estimates, which are of the middle of the tick L/2 ticks back, paired with that
+//! tick's record; advance every (y, z) over the tick with the forcing of the tick's mid-phase.
+//!
+//! Switching modes never moves y, z or Φ: they are states that only integrate.
+//! Nothing here allocates after [`Learner::new`].
+
+use crate::canonical::Canonical;
+use crate::derivative::SavitzkyGolay;
+use crate::kernels::{Activation, Kernels};
+use crate::output::{Gains, OutputSystem};
+use crate::params::{LearnerParams, ParamError};
+use crate::phase::{ClockSample, History, wrap, wrap_pi};
+
+/// What the learner does with each tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// Adapt Ω and Φ to the demonstration and learn the weights.
+    Learn,
+    /// Reproduce the learned movement (e(t) = 0, Φ̇ = Ω).
+    Replay,
+}
+
+/// A step or a modulation that was refused; the learner is unchanged.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum StepError {
+    /// The sample has the wrong number of values.
+    #[error("expected {expected} values, one per DOF, got {got}")]
+    WrongLength {
+        /// Number of DOF.
+        expected: usize,
+        /// Values given.
+        got: usize,
+    },
+    /// A sample value is NaN or infinite.
+    #[error("value for DOF {dof} is not finite ({value})")]
+    NotFinite {
+        /// Index of the DOF.
+        dof: usize,
+        /// The value.
+        value: f64,
+    },
+    /// No such DOF or clock.
+    #[error("index {index} out of range (there are {count})")]
+    OutOfRange {
+        /// The index given.
+        index: usize,
+        /// How many there are.
+        count: usize,
+    },
+    /// A modulation value outside its domain.
+    #[error("{what} must be finite{}", if *.non_negative { " and ≥ 0" } else { "" })]
+    BadValue {
+        /// Which parameter.
+        what: &'static str,
+        /// Whether it must also be non-negative.
+        non_negative: bool,
+    },
+}
+
+/// What a clock recorded of one tick: its (Φ, Ω, locked) and the kernel activations at the
+/// tick's mid-phase, shared by every output system it drives.
+#[derive(Debug, Clone)]
+pub(crate) struct Tick {
+    sample: ClockSample,
+    act: Activation,
+}
+
+/// One clock: a canonical system and the (Ω, Φ) it hands to its output systems.
+#[derive(Debug, Clone)]
+pub(crate) struct Clock {
+    pub(crate) canonical: Canonical,
+    pub(crate) omega: f64,
+    pub(crate) phase: f64,
+    pub(crate) locked: bool,
+    /// Φ − (the canonical system's phase): set when learning resumes so that Φ does not jump,
+    /// while the canonical system itself is left undisturbed.
+    pub(crate) offset: f64,
+    /// Ω of replay, modulable.
+    pub(crate) replay_omega: f64,
+    /// Ticks of replay not yet applied to the canonical system: with e(t) = 0 its oscillators
+    /// only run free (eqs. (6)–(7)), so they are advanced in one step when learning resumes.
+    idle_ticks: u64,
+    kernels: Kernels,
+    ticks: History<Tick>,
+}
+
+impl Clock {
+    /// Records the tick that took Φ from `before` to the current Φ at Ω `omega`.
+    fn record(&mut self, before: f64, omega: f64) {
+        let mid = wrap(before + 0.5 * wrap_pi(self.phase - before));
+        let tick = self.ticks.advance();
+        tick.sample = ClockSample {
+            phase: mid,
+            omega,
+            locked: self.locked,
+        };
+        self.kernels.activate(mid, &mut tick.act);
+    }
+
+    /// The tick being stepped.
+    fn current(&self) -> &Tick {
+        self.ticks.get(0)
+    }
+}
+
+/// One degree of freedom: its derivative filter and output system.
+#[derive(Debug, Clone)]
+pub(crate) struct Dof {
+    pub(crate) clock: usize,
+    sg: SavitzkyGolay,
+    pub(crate) out: OutputSystem,
+    /// g and r of replay, modulable.
+    pub(crate) replay_g: f64,
+    pub(crate) replay_r: f64,
+    /// Mean square of y_demo − y, exponentially weighted over about one second.
+    error_ms: f64,
+    demo: f64,
+}
+
+/// The two-layer system for several DOF.
+#[derive(Debug, Clone)]
+pub struct Learner {
+    params: LearnerParams,
+    gains: Gains,
+    pub(crate) clocks: Box<[Clock]>,
+    pub(crate) dofs: Box<[Dof]>,
+    mode: Mode,
+    ticks: u64,
+    /// The derivative estimates are of the middle of the tick this many ticks back.
+    delay: usize,
+    error_decay: f64,
+}
+
+impl Learner {
+    /// A learner for `n_dof` DOF, each with its own clock, in [`Mode::Learn`], at rest at y = g.
+    pub fn new(params: &LearnerParams, n_dof: usize) -> Result<Self, ParamError> {
+        params.validate()?;
+        if !(1..=256).contains(&n_dof) {
+            return Err(ParamError::new(
+                "dofs",
+                format!("need 1..=256 DOF, got {n_dof}"),
+            ));
+        }
+        let out = &params.output;
+        let gains = Gains {
+            alpha_z: out.alpha_z,
+            beta_z: out.beta_z,
+        };
+        let delay = params.derivative.window / 2;
+        let blank = Tick {
+            sample: ClockSample::default(),
+            act: Activation::new(out.n),
+        };
+        let clocks = (0..n_dof)
+            .map(|_| {
+                let canonical = Canonical::new(params);
+                Clock {
+                    omega: canonical.omega(),
+                    phase: canonical.phase(),
+                    locked: canonical.locked(),
+                    offset: 0.0,
+                    replay_omega: canonical.omega(),
+                    idle_ticks: 0,
+                    canonical,
+                    kernels: Kernels::new(out.n, out.width()),
+                    ticks: History::new(delay + 1, blank.clone()),
+                }
+            })
+            .collect();
+        let dofs = (0..n_dof)
+            .map(|i| Dof {
+                clock: i,
+                sg: SavitzkyGolay::new(
+                    params.derivative.window,
+                    params.derivative.degree,
+                    params.dt,
+                ),
+                out: OutputSystem::new(out.n, gains, out.p0, out.lambda, out.p_max, out.g, out.r),
+                replay_g: out.g,
+                replay_r: out.r,
+                error_ms: 0.0,
+                demo: out.g,
+            })
+            .collect();
+        Ok(Self {
+            params: params.clone(),
+            gains,
+            clocks,
+            dofs,
+            mode: Mode::Learn,
+            ticks: 0,
+            delay,
+            error_decay: (-params.dt / 1.0).exp(),
+        })
+    }
+
+    /// The parameters the learner was built with.
+    pub fn params(&self) -> &LearnerParams {
+        &self.params
+    }
+
+    /// Number of DOF.
+    pub fn n_dof(&self) -> usize {
+        self.dofs.len()
+    }
+
+    /// Number of clocks.
+    pub fn n_clocks(&self) -> usize {
+        self.clocks.len()
+    }
+
+    /// The clock that drives DOF `dof`.
+    pub fn clock_of(&self, dof: usize) -> usize {
+        self.dofs[dof].clock
+    }
+
+    /// The current mode.
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    /// Ticks stepped since construction.
+    pub fn ticks(&self) -> u64 {
+        self.ticks
+    }
+
+    /// Switches mode at a tick boundary; y, z and Φ do not move.
+    ///
+    /// Entering replay freezes Ω at its learned value and restores the learned g and r; entering
+    /// learning offsets each clock's Φ from its canonical system so that Φ continues where it is,
+    /// and restarts the derivative window.
+    pub fn set_mode(&mut self, mode: Mode) {
+        if mode == self.mode {
+            return;
+        }
+        match mode {
+            Mode::Replay => {
+                for c in self.clocks.iter_mut() {
+                    c.replay_omega = c.omega;
+                }
+                for d in self.dofs.iter_mut() {
+                    d.replay_g = d.out.g;
+                    d.replay_r = d.out.r;
+                }
+            }
+            Mode::Learn => {
+                for c in self.clocks.iter_mut() {
+                    c.canonical.free_run(c.idle_ticks as f64 * self.params.dt);
+                    c.idle_ticks = 0;
+                    c.offset = wrap(c.phase - c.canonical.phase());
+                    c.omega = c.canonical.omega();
+                }
+                let out = &self.params.output;
+                for d in self.dofs.iter_mut() {
+                    d.sg.reset();
+                    d.out.g = out.g;
+                    d.out.r = out.r;
+                }
+            }
+        }
+        self.mode = mode;
+    }
+
+    /// One tick. `demo` holds one sample per DOF at this tick, or None when there is no
+    /// demonstration. A sample of the wrong length or with a non-finite value is refused and
+    /// nothing changes. In replay the sample is ignored.
+    pub fn step(&mut self, demo: Option<&[f64]>) -> Result<(), StepError> {
+        if let Some(d) = demo {
+            if d.len() != self.dofs.len() {
+                return Err(StepError::WrongLength {
+                    expected: self.dofs.len(),
+                    got: d.len(),
+                });
+            }
+            if let Some((dof, &value)) = d.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+                return Err(StepError::NotFinite { dof, value });
+            }
+        }
+        let dt = self.params.dt;
+        match (self.mode, demo) {
+            (Mode::Learn, Some(d)) => self.learn_tick(d, dt),
+            (Mode::Learn, None) => self.pause_tick(dt),
+            (Mode::Replay, _) => self.replay_tick(dt),
+        }
+        self.ticks += 1;
+        Ok(())
+    }
+
+    fn learn_tick(&mut self, demo: &[f64], dt: f64) {
+        for (j, c) in self.clocks.iter_mut().enumerate() {
+            let (before, omega) = (c.phase, c.omega);
+            c.canonical.learn(demo[j], dt);
+            c.omega = c.canonical.omega();
+            c.phase = wrap(c.canonical.phase() + c.offset);
+            c.locked = c.canonical.locked();
+            c.record(before, omega);
+        }
+        let (g, r) = (self.params.output.g, self.params.output.r);
+        for (d, &y_demo) in self.dofs.iter_mut().zip(demo) {
+            let c = &self.clocks[d.clock];
+            let e = y_demo - d.out.y;
+            d.error_ms = self.error_decay * d.error_ms + (1.0 - self.error_decay) * e * e;
+            d.demo = y_demo;
+            if let Some(est) = d.sg.push(y_demo) {
+                let then = c.ticks.get(self.delay);
+                if then.sample.locked && then.sample.omega > 0.0 {
+                    let f_targ = self
+                        .gains
+                        .target(est.y, est.yd, est.ydd, then.sample.omega, g); // (11)
+                    d.out.learn(&then.act, f_targ, r);
+                }
+            }
+            let now = c.current();
+            d.out.step(now.sample.omega, &now.act, dt, None);
+        }
+    }
+
+    fn pause_tick(&mut self, dt: f64) {
+        for c in self.clocks.iter_mut() {
+            let (before, omega) = (c.phase, c.omega);
+            c.canonical.free_run(dt);
+            c.omega = c.canonical.omega();
+            c.phase = wrap(c.canonical.phase() + c.offset);
+            c.locked = false;
+            c.record(before, omega);
+        }
+        for d in self.dofs.iter_mut() {
+            d.sg.reset();
+            let now = self.clocks[d.clock].current();
+            d.out.step(now.sample.omega, &now.act, dt, None);
+        }
+    }
+
+    fn replay_tick(&mut self, dt: f64) {
+        for c in self.clocks.iter_mut() {
+            let before = c.phase;
+            c.omega = c.replay_omega;
+            c.idle_ticks += 1;
+            c.phase = wrap(before + dt * c.replay_omega); // (6)
+            c.record(before, c.replay_omega);
+        }
+        for d in self.dofs.iter_mut() {
+            d.out.g = d.replay_g;
+            d.out.r = d.replay_r;
+            let now = self.clocks[d.clock].current();
+            d.out.step(now.sample.omega, &now.act, dt, None);
+        }
+    }
+
+    /// Position y of DOF `dof`.
+    pub fn y(&self, dof: usize) -> f64 {
+        self.dofs[dof].out.y
+    }
+
+    /// Scaled velocity z of DOF `dof`.
+    pub fn z(&self, dof: usize) -> f64 {
+        self.dofs[dof].out.z
+    }
+
+    /// Velocity ẏ = Ω z of DOF `dof`.
+    pub fn velocity(&self, dof: usize) -> f64 {
+        self.dofs[dof].out.z * self.clocks[self.dofs[dof].clock].omega
+    }
+
+    /// The last demonstration sample of DOF `dof`.
+    pub fn demo(&self, dof: usize) -> f64 {
+        self.dofs[dof].demo
+    }
+
+    /// RMS of y_demo − y over about the last second of learning.
+    pub fn learning_error(&self, dof: usize) -> f64 {
+        self.dofs[dof].error_ms.sqrt()
+    }
+
+    /// The learned weights w_i of DOF `dof`.
+    pub fn weights(&self, dof: usize) -> &[f64] {
+        self.dofs[dof].out.weights()
+    }
+
+    /// The output system of DOF `dof`.
+    pub fn output(&self, dof: usize) -> &OutputSystem {
+        &self.dofs[dof].out
+    }
+
+    /// Ω of clock `clock`, rad/s.
+    pub fn omega(&self, clock: usize) -> f64 {
+        self.clocks[clock].omega
+    }
+
+    /// Φ of clock `clock`, in [0, 2π).
+    pub fn phase(&self, clock: usize) -> f64 {
+        self.clocks[clock].phase
+    }
+
+    /// Whether clock `clock` is locked onto its input.
+    pub fn locked(&self, clock: usize) -> bool {
+        self.clocks[clock].locked
+    }
+
+    /// The canonical system of clock `clock`. During replay it is advanced only when learning
+    /// resumes.
+    pub fn canonical(&self, clock: usize) -> &Canonical {
+        &self.clocks[clock].canonical
+    }
+
+    /// Sets Ω of replay for clock `clock` (takes effect in replay).
+    pub fn set_omega(&mut self, clock: usize, omega: f64) -> Result<(), StepError> {
+        check_index(clock, self.clocks.len())?;
+        if !(omega.is_finite() && omega >= 0.0) {
+            return Err(StepError::BadValue {
+                what: "omega",
+                non_negative: true,
+            });
+        }
+        self.clocks[clock].replay_omega = omega;
+        Ok(())
+    }
+
+    /// Sets the anchor g of replay for DOF `dof` (takes effect in replay).
+    pub fn set_goal(&mut self, dof: usize, g: f64) -> Result<(), StepError> {
+        check_index(dof, self.dofs.len())?;
+        if !g.is_finite() {
+            return Err(StepError::BadValue {
+                what: "g",
+                non_negative: false,
+            });
+        }
+        self.dofs[dof].replay_g = g;
+        Ok(())
+    }
+
+    /// Sets the amplitude r of replay for DOF `dof` (takes effect in replay).
+    pub fn set_amplitude(&mut self, dof: usize, r: f64) -> Result<(), StepError> {
+        check_index(dof, self.dofs.len())?;
+        if !r.is_finite() {
+            return Err(StepError::BadValue {
+                what: "r",
+                non_negative: false,
+            });
+        }
+        self.dofs[dof].replay_r = r;
+        Ok(())
+    }
+
+    /// Ω of replay for clock `clock`.
+    pub fn replay_omega(&self, clock: usize) -> f64 {
+        self.clocks[clock].replay_omega
+    }
+
+    /// (g, r) of replay for DOF `dof`.
+    pub fn replay_modulation(&self, dof: usize) -> (f64, f64) {
+        (self.dofs[dof].replay_g, self.dofs[dof].replay_r)
+    }
+}
+
+fn check_index(index: usize, count: usize) -> Result<(), StepError> {
+    if index < count {
+        Ok(())
+    } else {
+        Err(StepError::OutOfRange { index, count })
+    }
+}

@@ -368,7 +368,7 @@ impl Learner {
 
     /// Velocity ẏ = Ω z of DOF `dof`.
     pub fn velocity(&self, dof: usize) -> f64 {
-        self.dofs[dof].out.z * self.clocks[self.dofs[dof].clock].omega
+        self.dofs[dof].out.z * self.omega(self.dofs[dof].clock)
     }
 
     /// The last demonstration sample of DOF `dof`.
@@ -391,9 +391,14 @@ impl Learner {
         &self.dofs[dof].out
     }
 
-    /// Ω of clock `clock`, rad/s.
+    /// Ω of clock `clock`, rad/s: in replay, the (modulable) replay frequency.
     pub fn omega(&self, clock: usize) -> f64 {
-        self.clocks[clock].omega
+        let c = &self.clocks[clock];
+        if self.mode == Mode::Replay {
+            c.replay_omega
+        } else {
+            c.omega
+        }
     }
 
     /// Φ of clock `clock`, in [0, 2π).

@@ -227,12 +227,12 @@ proptest! {
         let mut bytes = original.clone();
         apply(&mut bytes, &edits);
         decode_is_canonical(&bytes, None);
-        if let Some(decoded) = decode_is_canonical(&bytes, key.as_ref()) {
-            if signed {
-                // A signature admits no change at all.
-                prop_assert_eq!(&bytes, &original);
-                prop_assert_eq!(decoded, datagram);
-            }
+        if let Some(decoded) = decode_is_canonical(&bytes, key.as_ref())
+            && signed
+        {
+            // A signature admits no change at all.
+            prop_assert_eq!(&bytes, &original);
+            prop_assert_eq!(decoded, datagram);
         }
     }
 }

@@ -1,0 +1,15 @@
+//! rhythm's files: demonstration CSVs in, traces and primitives out, every output written
+//! atomically (a temporary file, fsync, rename), so that a crash or a refused input never leaves
+//! a broken or half-written file behind.
+//!
+//! Errors name the file and, for text formats, the line and column.
+
+pub mod atomic;
+pub mod demo;
+pub mod primitive_file;
+pub mod trace;
+
+pub use atomic::AtomicFile;
+pub use demo::{Demo, DemoError};
+pub use primitive_file::PrimitiveFileError;
+pub use trace::TraceWriter;

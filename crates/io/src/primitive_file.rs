@@ -1,0 +1,113 @@
+//! Primitive files: load with validation and errors naming the file, save atomically.
+
+use crate::atomic::AtomicFile;
+use rhythm_learner::{Primitive, PrimitiveError};
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// A primitive file that could not be read or used.
+#[derive(Debug, thiserror::Error)]
+pub struct PrimitiveFileError {
+    /// The file.
+    pub path: PathBuf,
+    /// What was wrong.
+    pub kind: PrimitiveFileErrorKind,
+}
+
+/// What was wrong with a primitive file.
+#[derive(Debug, thiserror::Error)]
+pub enum PrimitiveFileErrorKind {
+    /// It could not be read.
+    #[error("cannot read: {0}")]
+    Io(#[from] std::io::Error),
+    /// It is not a primitive this build can use.
+    #[error(transparent)]
+    Primitive(#[from] PrimitiveError),
+}
+
+impl fmt::Display for PrimitiveFileError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match &self.kind {
+            PrimitiveFileErrorKind::Primitive(PrimitiveError::Parse {
+                line,
+                column,
+                message,
+            }) => {
+                write!(f, "{}:{line}:{column}: {message}", self.path.display())
+            }
+            other => write!(f, "{}: {other}", self.path.display()),
+        }
+    }
+}
+
+/// Reads, parses and validates a primitive.
+pub fn load(path: impl AsRef<Path>) -> Result<Primitive, PrimitiveFileError> {
+    let path = path.as_ref();
+    let wrap = |kind: PrimitiveFileErrorKind| PrimitiveFileError {
+        path: path.to_path_buf(),
+        kind,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| wrap(e.into()))?;
+    Primitive::from_json(&text).map_err(|e| wrap(e.into()))
+}
+
+/// Writes a primitive atomically (temporary file, fsync, rename).
+pub fn save(path: impl AsRef<Path>, p: &Primitive) -> std::io::Result<()> {
+    AtomicFile::write(path, p.to_json().as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rhythm_learner::{Learner, LearnerParams};
+
+    fn primitive() -> Primitive {
+        let mut l = Learner::new(&LearnerParams::default(), 2).unwrap();
+        for k in 0..300 {
+            let t = k as f64 * 0.01;
+            l.step(Some(&[(6.0 * t).sin(), (6.0 * t).cos()])).unwrap();
+        }
+        l.primitive(&["x".into(), "y".into()])
+    }
+
+    #[test]
+    fn save_then_load_is_the_same_primitive() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("p.json");
+        let p = primitive();
+        save(&path, &p).unwrap();
+        assert_eq!(load(&path).unwrap(), p);
+    }
+
+    #[test]
+    fn broken_files_are_refused_with_their_location() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("p.json");
+        let good = primitive().to_json();
+        let cases = [
+            (good[..good.len() / 2].to_string(), "p.json:"),
+            (
+                "{\"format\": \"something-else\"}".to_string(),
+                "not a primitive",
+            ),
+            (
+                good.replacen("\"version\": 1", "\"version\": 7", 1),
+                "version 7 is not supported",
+            ),
+            (
+                good.replacen("\"clock\": 1", "\"clock\": 5", 1),
+                "dofs[1].clock",
+            ),
+            ("not json".to_string(), "p.json:1:"),
+        ];
+        for (text, want) in cases {
+            std::fs::write(&path, &text).unwrap();
+            let e = load(&path).unwrap_err().to_string();
+            assert!(e.contains(want) && e.contains("p.json"), "{e}");
+        }
+        let e = load(dir.path().join("missing.json"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("missing.json: cannot read"), "{e}");
+    }
+}

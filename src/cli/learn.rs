@@ -1,0 +1,107 @@
+//! `rhythm learn DEMO.csv --primitive OUT.json --trace TRACE.csv`: learning from a recording.
+//!
+//! The recording is resampled by linear interpolation onto the learner's tick and every tick runs
+//! through the on-line learner exactly as the daemon runs it. Both outputs are written atomically
+//! and only once everything succeeded.
+
+use super::ConfigArgs;
+use anyhow::{Context, Result, anyhow};
+use rhythm_io::{Demo, TraceWriter, primitive_file};
+use rhythm_learner::Learner;
+use std::path::PathBuf;
+
+/// Arguments of `rhythm learn`.
+#[derive(Debug, clap::Args)]
+pub struct LearnArgs {
+    /// The demonstration: CSV with header `t,<dof>,<dof>,...`, t in seconds, strictly increasing.
+    pub demo: PathBuf,
+    /// Where to write the learned primitive (JSON).
+    #[arg(long, value_name = "OUT.json")]
+    pub primitive: PathBuf,
+    /// Where to write the per-tick trace (CSV).
+    #[arg(long, value_name = "TRACE.csv")]
+    pub trace: PathBuf,
+    #[command(flatten)]
+    pub config: ConfigArgs,
+}
+
+/// Learns the demonstration and writes the primitive and the trace.
+pub fn run(args: LearnArgs) -> Result<()> {
+    let config = args.config.load()?;
+    let params = config.learner;
+    let demo = Demo::read(&args.demo)?;
+    let mut learner = Learner::new(&params, demo.n_dof()).map_err(|e| anyhow!("{e}"))?;
+    let names = &demo.names;
+    let per_clock = learner.n_clocks() > 1;
+    let mut header: Vec<String> = ["t", "omega", "phase", "locked"].map(String::from).to_vec();
+    for n in names {
+        header.push(format!("{n}_demo"));
+        header.push(format!("{n}_y"));
+    }
+    if per_clock {
+        for n in names {
+            header.push(format!("{n}_omega"));
+            header.push(format!("{n}_phase"));
+        }
+    }
+    let mut trace = TraceWriter::create(&args.trace, &header)?;
+    let mut row = vec![0.0; header.len()];
+    // Squared learning errors of the last 5 s, per DOF, for the summary.
+    let tail_from = demo.t[0] + (demo.duration() - 5.0).max(0.0);
+    let mut tail = vec![(0.0f64, 0usize); names.len()];
+    for (t, sample) in demo.resample(params.dt) {
+        row[0] = t;
+        row[1] = learner.omega(0);
+        row[2] = learner.phase(0);
+        row[3] = f64::from(u8::from(learner.locked(0)));
+        for d in 0..names.len() {
+            row[4 + 2 * d] = sample[d];
+            row[5 + 2 * d] = learner.y(d);
+            if t >= tail_from {
+                tail[d].0 += (sample[d] - learner.y(d)).powi(2);
+                tail[d].1 += 1;
+            }
+            if per_clock {
+                let c = learner.clock_of(d);
+                row[4 + 2 * names.len() + 2 * d] = learner.omega(c);
+                row[5 + 2 * names.len() + 2 * d] = learner.phase(c);
+            }
+        }
+        trace.row(&row)?;
+        learner
+            .step(Some(&sample))
+            .with_context(|| format!("{}: at t = {t}", args.demo.display()))?;
+    }
+    let ticks = trace.rows();
+    let primitive = learner.primitive(names);
+    trace.commit()?;
+    primitive_file::save(&args.primitive, &primitive)?;
+    println!(
+        "learned {} DOF from {}: {ticks} ticks ({:.2} s at dt = {} s)",
+        names.len(),
+        args.demo.display(),
+        ticks as f64 * params.dt,
+        params.dt
+    );
+    for (d, name) in names.iter().enumerate() {
+        let omega = learner.omega(learner.clock_of(d));
+        let (sum, count) = tail[d];
+        println!(
+            "  {name}: Ω = {omega:.4} rad/s ({:.4} Hz), locked: {}, learning error RMS over the last {:.1} s: {:.4}",
+            omega / std::f64::consts::TAU,
+            if learner.locked(learner.clock_of(d)) {
+                "yes"
+            } else {
+                "no"
+            },
+            count as f64 * params.dt,
+            (sum / count.max(1) as f64).sqrt()
+        );
+    }
+    println!(
+        "primitive: {}\ntrace: {}",
+        args.primitive.display(),
+        args.trace.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,46 @@
+//! The subcommands: one module each, with its arguments and its `run`.
+
+pub mod learn;
+pub mod replay;
+
+use crate::config::{self, Config};
+use anyhow::Result;
+use clap::{Args, Subcommand};
+use std::path::PathBuf;
+
+/// A subcommand of `rhythm`.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Learn a primitive from a recorded demonstration, tick by tick as the daemon does.
+    Learn(learn::LearnArgs),
+    /// Replay a learned primitive, optionally modulated, into a trace.
+    Replay(replay::ReplayArgs),
+}
+
+impl Command {
+    /// Runs the subcommand.
+    pub fn run(self) -> Result<()> {
+        match self {
+            Command::Learn(a) => learn::run(a),
+            Command::Replay(a) => replay::run(a),
+        }
+    }
+}
+
+/// `--config FILE` and `--set KEY=VALUE`, shared by every subcommand that reads rhythm.toml.
+#[derive(Debug, Clone, Args)]
+pub struct ConfigArgs {
+    /// Configuration file (TOML, the keys of config/rhythm.toml); defaults apply without one.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Override one key of the configuration, e.g. `--set learner.output.n=50`; repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+}
+
+impl ConfigArgs {
+    /// The configuration these arguments select.
+    pub fn load(&self) -> Result<Config> {
+        config::load(self.config.as_deref(), &self.sets)
+    }
+}

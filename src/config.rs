@@ -1,0 +1,250 @@
+//! The configuration: built-in defaults, then a TOML file, then `--set KEY=VALUE` overrides, in
+//! that order; unknown keys are rejected with their full dotted path. `config/rhythm.toml` lists
+//! every key with its meaning, unit and default.
+
+use anyhow::{Context, Result, anyhow, bail};
+use rhythm_learner::LearnerParams;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// Everything `rhythm.toml` configures.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Config {
+    /// The learner: canonical system, output system, derivative filter, clocks.
+    pub learner: LearnerParams,
+    /// Modulation applied by `rhythm replay`.
+    pub replay: ReplayConfig,
+}
+
+/// Modulation of a replayed primitive; absent keys keep the primitive's values.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ReplayConfig {
+    /// Frequency Ω of every clock, rad/s.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub omega: Option<f64>,
+    /// Amplitude r: one number for every DOF, or a table by DOF name.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub r: Option<PerDof>,
+    /// Anchor g (baseline), in the DOF's units: one number for every DOF, or a table by DOF name.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub g: Option<PerDof>,
+}
+
+/// A value for every DOF, or one per DOF name.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum PerDof {
+    /// The same value for every DOF.
+    All(f64),
+    /// A value for each named DOF; the others keep theirs.
+    ByName(BTreeMap<String, f64>),
+}
+
+impl PerDof {
+    /// The value for DOF `name`, if any.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        match self {
+            PerDof::All(v) => Some(*v),
+            PerDof::ByName(m) => m.get(name).copied(),
+        }
+    }
+
+    /// Names given that are not among `names`.
+    pub fn unknown<'a>(&'a self, names: &[String]) -> Vec<&'a str> {
+        match self {
+            PerDof::All(_) => Vec::new(),
+            PerDof::ByName(m) => m
+                .keys()
+                .filter(|k| !names.contains(k))
+                .map(String::as_str)
+                .collect(),
+        }
+    }
+}
+
+/// Reads `file` (if any) over the defaults, applies `sets` (`a.b.c=value`), and validates.
+pub fn load(file: Option<&Path>, sets: &[String]) -> Result<Config> {
+    let mut root = match file {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("{}: cannot read", path.display()))?;
+            toml::from_str::<toml::Table>(&text).map_err(|e| anyhow!("{}: {e}", path.display()))?
+        }
+        None => toml::Table::new(),
+    };
+    for set in sets {
+        apply_set(&mut root, set)?;
+    }
+    let source = match file {
+        Some(p) if !sets.is_empty() => format!("{} with --set", p.display()),
+        Some(p) => p.display().to_string(),
+        None => "--set".to_string(),
+    };
+    let config: Config =
+        serde_path_to_error::deserialize(toml::Value::Table(root)).map_err(|e| {
+            let path = e.path().to_string();
+            // toml appends its own "in `section`" line: the path already says where.
+            let inner = e.into_inner().to_string();
+            let inner = inner.split("\nin `").next().unwrap_or_default().trim_end();
+            if path == "." {
+                anyhow!("{source}: {inner}")
+            } else {
+                anyhow!("{source}: `{path}`: {inner}")
+            }
+        })?;
+    config
+        .learner
+        .validate()
+        .map_err(|e| anyhow!("{source}: `learner.{}`: {}", e.key, e.message))?;
+    Ok(config)
+}
+
+/// Sets the dotted key of `set` (`KEY=VALUE`) in `root`; VALUE is read as a TOML value, or as a
+/// string if it is not one.
+fn apply_set(root: &mut toml::Table, set: &str) -> Result<()> {
+    let (key, value) = set
+        .split_once('=')
+        .ok_or_else(|| anyhow!("--set `{set}`: expected KEY=VALUE"))?;
+    let key = key.trim();
+    if key.is_empty() || key.split('.').any(str::is_empty) {
+        bail!("--set `{set}`: `{key}` is not a dotted key");
+    }
+    let value = value.trim();
+    let value = toml::from_str::<toml::Table>(&format!("v = {value}"))
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(value.to_string()));
+    let parts: Vec<&str> = key.split('.').collect();
+    let mut table = root;
+    for (i, part) in parts[..parts.len() - 1].iter().enumerate() {
+        let entry = table
+            .entry(part.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        table = entry.as_table_mut().ok_or_else(|| {
+            anyhow!(
+                "--set `{set}`: `{}` is a value, not a section",
+                parts[..=i].join(".")
+            )
+        })?;
+    }
+    table.insert(parts[parts.len() - 1].to_string(), value);
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sets(s: &[&str]) -> Vec<String> {
+        s.iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn the_shipped_file_is_the_defaults() {
+        let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/rhythm.toml");
+        assert_eq!(load(Some(&shipped), &[]).unwrap(), Config::default());
+    }
+
+    #[test]
+    fn the_shipped_file_documents_every_key() {
+        let text = std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("config/rhythm.toml"),
+        )
+        .unwrap();
+        let mut full = Config::default();
+        full.learner.output.h = Some(62.5);
+        full.replay = ReplayConfig {
+            omega: Some(1.0),
+            r: Some(PerDof::All(1.0)),
+            g: Some(PerDof::All(0.0)),
+        };
+        let value = toml::Value::try_from(&full).unwrap();
+        fn leaves(prefix: &str, v: &toml::Value, out: &mut Vec<(String, String)>) {
+            if let toml::Value::Table(t) = v {
+                for (k, v) in t {
+                    match v {
+                        toml::Value::Table(_) => leaves(&format!("{prefix}{k}."), v, out),
+                        _ => out.push((prefix.trim_end_matches('.').to_string(), k.clone())),
+                    }
+                }
+            }
+        }
+        let mut all = Vec::new();
+        leaves("", &value, &mut all);
+        for (section, key) in all {
+            let header = format!("[{section}]");
+            let start = text
+                .find(&format!("\n{header}\n"))
+                .unwrap_or_else(|| panic!("no section {header}"));
+            let body = &text[start + header.len() + 1..];
+            let body = &body[..body.find("\n[").unwrap_or(body.len())];
+            let documented = body.lines().any(|l| {
+                l.trim_start_matches(['#', ' '])
+                    .starts_with(&format!("{key} ="))
+            });
+            assert!(
+                documented,
+                "config/rhythm.toml does not document `{section}.{key}`"
+            );
+        }
+    }
+
+    #[test]
+    fn set_overrides_file_and_defaults() {
+        let c = load(
+            None,
+            &sets(&[
+                "learner.output.n=50",
+                "learner.canonical.system=fixed",
+                "replay.g.x=0.5",
+            ]),
+        )
+        .unwrap();
+        assert_eq!(c.learner.output.n, 50);
+        assert_eq!(
+            c.learner.canonical.system,
+            rhythm_learner::params::CanonicalKind::Fixed
+        );
+        assert_eq!(c.replay.g.unwrap().get("x"), Some(0.5));
+    }
+
+    #[test]
+    fn unknown_keys_are_rejected_by_their_full_path() {
+        let e = load(None, &sets(&["learner.output.lamda=0.9"]))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("learner.output") && e.contains("lamda"), "{e}");
+        let e = load(None, &sets(&["lerner.dt=0.01"]))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("lerner"), "{e}");
+        let e = load(None, &sets(&["learner.output.n=many"]))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("learner.output.n"), "{e}");
+        let e = load(None, &sets(&["learner.output.lambda=1.5"]))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("learner.output.lambda"), "{e}");
+        let e = load(None, &sets(&["learner.dt.x=1"]))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("learner.dt"), "{e}");
+        assert!(load(None, &sets(&["noequals"])).is_err());
+    }
+
+    #[test]
+    fn file_errors_name_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("bad.toml");
+        std::fs::write(&path, "[learner]\ndt = \n").unwrap();
+        let e = load(Some(&path), &[]).unwrap_err().to_string();
+        assert!(e.contains("bad.toml"), "{e}");
+        std::fs::write(&path, "[learner.output]\nlamda = 0.9\n").unwrap();
+        let e = load(Some(&path), &[]).unwrap_err().to_string();
+        assert!(e.contains("bad.toml") && e.contains("lamda"), "{e}");
+    }
+}

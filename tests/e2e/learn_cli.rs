@@ -1,0 +1,215 @@
+//! `rhythm learn` and `rhythm replay` on files: outputs, continuity, and refusal of bad input.
+
+use crate::support::{files, repo, rhythm};
+use std::fs;
+
+fn sine_csv(seconds: f64, rate: f64) -> String {
+    let mut s = String::from("t,x,y\n");
+    let n = (seconds * rate) as usize;
+    for k in 0..n {
+        let t = k as f64 / rate;
+        s.push_str(&format!(
+            "{t},{},{}\n",
+            (std::f64::consts::TAU * t).sin(),
+            0.5 * (std::f64::consts::TAU * t).cos()
+        ));
+    }
+    s
+}
+
+#[test]
+fn learn_writes_a_trace_and_a_primitive_that_replay_continues() {
+    let dir = tempfile::tempdir().unwrap();
+    fs::write(dir.path().join("demo.csv"), sine_csv(15.0, 250.0)).unwrap();
+    let out = rhythm(
+        dir.path(),
+        &[
+            "learn",
+            "demo.csv",
+            "--primitive",
+            "p.json",
+            "--trace",
+            "learn.csv",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let trace = fs::read_to_string(dir.path().join("learn.csv")).unwrap();
+    let header = trace.lines().next().unwrap();
+    assert_eq!(
+        header,
+        "t,omega,phase,locked,x_demo,x_y,y_demo,y_y,x_omega,x_phase,y_omega,y_phase"
+    );
+    // One row per tick: 15 s at 0.01 s.
+    assert_eq!(trace.lines().count() - 1, 1500);
+    let p: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(dir.path().join("p.json")).unwrap()).unwrap();
+    assert_eq!(p["format"], "rhythm-primitive");
+    let omega = p["clocks"][0]["omega"].as_f64().unwrap();
+    assert!(
+        (omega - std::f64::consts::TAU).abs() < 0.02 * std::f64::consts::TAU,
+        "Ω = {omega}"
+    );
+    let y_end = p["dofs"][0]["y"].as_f64().unwrap();
+
+    let out = rhythm(
+        dir.path(),
+        &[
+            "replay",
+            "p.json",
+            "--seconds",
+            "2",
+            "--trace",
+            "replay.csv",
+            "--set",
+            "replay.r.y=2",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let replay = fs::read_to_string(dir.path().join("replay.csv")).unwrap();
+    let mut lines = replay.lines();
+    assert_eq!(lines.next().unwrap(), "t,omega,phase,x_y,y_y");
+    let first: Vec<f64> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert_eq!(first[3], y_end, "replay starts where learning ended");
+    assert_eq!(replay.lines().count() - 1, 200);
+}
+
+#[test]
+fn bad_input_exits_with_one_located_message_and_leaves_no_file() {
+    let cases: [(&str, &str); 6] = [
+        ("t,x\n0,1\n0.1,abc\n", "demo.csv:3:2:"),
+        ("t,x\n0,1\n0.1,nan\n", "demo.csv:3:2:"),
+        ("t,x\n0,1\n0.1,1e999\n", "demo.csv:3:2:"),
+        ("t,x\n0,1\n0,2\n", "demo.csv:3:1:"),
+        ("t,x\n0,1\n", "demo.csv:"),
+        ("t,x\n0,1\n0.1\n", "demo.csv:3:"),
+    ];
+    for (text, location) in cases {
+        let dir = tempfile::tempdir().unwrap();
+        fs::write(dir.path().join("demo.csv"), text).unwrap();
+        let out = rhythm(
+            dir.path(),
+            &[
+                "learn",
+                "demo.csv",
+                "--primitive",
+                "p.json",
+                "--trace",
+                "t.csv",
+            ],
+        );
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{text:?} was accepted");
+        assert!(stderr.contains(location), "{text:?}: {stderr}");
+        assert_eq!(stderr.trim().lines().count(), 1, "one message: {stderr}");
+        assert_eq!(
+            files(dir.path()),
+            vec!["demo.csv".to_string()],
+            "{text:?} left files behind"
+        );
+    }
+}
+
+#[test]
+fn a_config_typo_is_refused_by_name_before_anything_is_written() {
+    let dir = tempfile::tempdir().unwrap();
+    fs::write(dir.path().join("demo.csv"), sine_csv(2.0, 100.0)).unwrap();
+    fs::write(dir.path().join("c.toml"), "[learner.output]\nlamda = 0.9\n").unwrap();
+    for args in [
+        vec![
+            "learn",
+            "demo.csv",
+            "--primitive",
+            "p.json",
+            "--trace",
+            "t.csv",
+            "--config",
+            "c.toml",
+        ],
+        vec![
+            "learn",
+            "demo.csv",
+            "--primitive",
+            "p.json",
+            "--trace",
+            "t.csv",
+            "--set",
+            "learner.outpt.n=3",
+        ],
+    ] {
+        let out = rhythm(dir.path(), &args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success());
+        assert!(
+            stderr.contains("lamda") || stderr.contains("outpt"),
+            "{stderr}"
+        );
+        assert_eq!(
+            files(dir.path()),
+            vec!["c.toml".to_string(), "demo.csv".to_string()]
+        );
+    }
+}
+
+#[test]
+fn replay_refuses_a_file_that_is_not_a_primitive() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases = [
+        (
+            "{\"format\": \"rhythm-primitive\", \"version\": 2}",
+            "version 2",
+        ),
+        (
+            "{\"format\": \"rhythm-primitive\", \"version\": 1, \"params\": {}, \"clocks\": [], \"dofs\": []}",
+            "clocks",
+        ),
+        ("[1, 2", "p.json:1:"),
+    ];
+    for (text, want) in cases {
+        fs::write(dir.path().join("p.json"), text).unwrap();
+        let out = rhythm(
+            dir.path(),
+            &["replay", "p.json", "--seconds", "1", "--trace", "r.csv"],
+        );
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            !out.status.success() && stderr.contains(want) && stderr.contains("p.json"),
+            "{stderr}"
+        );
+        assert!(!dir.path().join("r.csv").exists());
+    }
+}
+
+#[test]
+fn the_bundled_example_learns() {
+    let dir = tempfile::tempdir().unwrap();
+    let demo = repo().join("config/examples/figure8.csv");
+    let out = rhythm(
+        dir.path(),
+        &[
+            "learn",
+            demo.to_str().unwrap(),
+            "--primitive",
+            "p.json",
+            "--trace",
+            "t.csv",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

@@ -1,0 +1,4 @@
+//! End-to-end tests of the `rhythm` binary: real processes, real files, real sockets.
+
+mod learn_cli;
+mod support;

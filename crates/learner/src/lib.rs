@@ -32,6 +32,7 @@ pub mod output;
 pub mod params;
 pub mod phase;
 pub mod primitive;
+pub mod recognize;
 pub mod rls;
 pub mod signals;
 

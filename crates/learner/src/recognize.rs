@@ -134,13 +134,21 @@ pub fn best_alignment(
     Ok(((best.0 / denominator).clamp(-1.0, 1.0), best.1))
 }
 
-/// Ranks `library` (name, primitive) by similarity to `query`, best first; entries that cannot be
-/// compared (other DOF or kernel counts) are returned separately with the reason.
+/// A ranking: (name, similarity) best first, and the entries that could not be compared.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ranking<'a> {
+    /// Comparable entries, most similar first.
+    pub ranked: Vec<(&'a str, f64)>,
+    /// Entries of other DOF or kernel counts, with the reason.
+    pub refused: Vec<(&'a str, CompareError)>,
+}
+
+/// Ranks `library` (name, primitive) by similarity to `query`, best first.
 pub fn rank<'a>(
     query: &Primitive,
     library: &'a [(String, Primitive)],
     how: Compare,
-) -> (Vec<(&'a str, f64)>, Vec<(&'a str, CompareError)>) {
+) -> Ranking<'a> {
     let mut ranked = Vec::new();
     let mut refused = Vec::new();
     for (name, p) in library {
@@ -150,7 +158,7 @@ pub fn rank<'a>(
         }
     }
     ranked.sort_by(|a, b| b.1.total_cmp(&a.1).then_with(|| a.0.cmp(b.0)));
-    (ranked, refused)
+    Ranking { ranked, refused }
 }
 
 #[cfg(test)]

@@ -165,6 +165,7 @@ pub fn rank<'a>(
 mod tests {
     use super::*;
     use crate::{Learner, LearnerParams};
+    use std::f64::consts::TAU;
 
     fn learned(f: impl Fn(f64) -> [f64; 2]) -> Primitive {
         let mut l = Learner::new(&LearnerParams::default(), 2).unwrap();
@@ -176,7 +177,7 @@ mod tests {
 
     #[test]
     fn cosine_properties() {
-        let circle = learned(|t| [(6.28 * t).sin(), (6.28 * t).cos()]);
+        let circle = learned(|t| [(TAU * t).sin(), (TAU * t).cos()]);
         assert!((similarity(&circle, &circle, Compare::PAPER).unwrap() - 1.0).abs() < 1e-12);
         let mut scaled = circle.clone();
         scaled
@@ -200,7 +201,7 @@ mod tests {
     #[test]
     fn excluding_the_offset_matches_a_translated_movement() {
         // A baseline moved by Δ adds α_z β_z Δ to every weight of that DOF (eq. (11)).
-        let a = learned(|t| [(6.28 * t).sin(), (12.56 * t).sin()]);
+        let a = learned(|t| [(TAU * t).sin(), (2.0 * TAU * t).sin()]);
         let mut b = a.clone();
         for (d, delta) in b.dofs.iter_mut().zip([3.0, -2.0]) {
             d.w.iter_mut().for_each(|w| *w += 16.0 * delta);

@@ -1,5 +1,6 @@
 //! The subcommands: one module each, with its arguments and its `run`.
 
+pub mod feed;
 pub mod learn;
 pub mod replay;
 
@@ -15,6 +16,9 @@ pub enum Command {
     Learn(learn::LearnArgs),
     /// Replay a learned primitive, optionally modulated, into a trace.
     Replay(replay::ReplayArgs),
+    /// Send a demonstration to the daemon: from stdin, a recording, a synthetic movement, a
+    /// mouse or a Wii Remote.
+    Feed(feed::FeedArgs),
 }
 
 impl Command {
@@ -23,6 +27,7 @@ impl Command {
         match self {
             Command::Learn(a) => learn::run(a),
             Command::Replay(a) => replay::run(a),
+            Command::Feed(a) => feed::run(a),
         }
     }
 }

@@ -1,4 +1,5 @@
 //! End-to-end tests of the `rhythm` binary: real processes, real files, real sockets.
 
+mod feed_cli;
 mod learn_cli;
 mod support;

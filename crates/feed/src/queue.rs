@@ -1,0 +1,188 @@
+//! The bounded queue between a source and the sender: a fixed capacity, so a flood cannot grow
+//! memory, and an [`Overflow`] policy for when it is full, with every discarded sample counted.
+
+use crate::stats::Counters;
+use crossbeam_channel::{Receiver, Sender, TryRecvError, TrySendError};
+use rhythm_wire::InputSample;
+use std::sync::Arc;
+
+/// What [`Producer::push`] does when the queue is full.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Overflow {
+    /// Wait for room: nothing is lost, and the source slows to the sending rate (a pipe or a
+    /// file simply waits). The default for `stdin` and `csv`.
+    Block,
+    /// Discard the oldest queued sample to make room: the daemon gets the freshest readings and
+    /// latency stays bounded. The default for live sources (`synth`, `mouse`, `wiimote`).
+    DropOldest,
+    /// Discard the new sample.
+    DropNewest,
+}
+
+/// The sending side has gone: nothing more can be queued.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("the sender has stopped")]
+pub struct Closed;
+
+/// The source's end of the queue.
+#[derive(Debug)]
+pub struct Producer {
+    tx: Sender<InputSample>,
+    /// For [`Overflow::DropOldest`]: a second receiving end to take the oldest from.
+    oldest: Option<Receiver<InputSample>>,
+    overflow: Overflow,
+    counters: Arc<Counters>,
+}
+
+/// The sender's end of the queue.
+#[derive(Debug)]
+pub struct Consumer {
+    rx: Receiver<InputSample>,
+}
+
+/// A queue of at most `capacity` samples (at least 1).
+pub fn bounded(
+    capacity: usize,
+    overflow: Overflow,
+    counters: Arc<Counters>,
+) -> (Producer, Consumer) {
+    let (tx, rx) = crossbeam_channel::bounded(capacity.max(1));
+    let oldest = (overflow == Overflow::DropOldest).then(|| rx.clone());
+    (
+        Producer {
+            tx,
+            oldest,
+            overflow,
+            counters,
+        },
+        Consumer { rx },
+    )
+}
+
+impl Producer {
+    /// Queues a sample, applying the overflow policy when the queue is full.
+    pub fn push(&self, sample: InputSample) -> Result<(), Closed> {
+        self.counters.produced();
+        match self.overflow {
+            Overflow::Block => self.tx.send(sample).map_err(|_| Closed),
+            Overflow::DropNewest => match self.tx.try_send(sample) {
+                Ok(()) => Ok(()),
+                Err(TrySendError::Full(_)) => {
+                    self.counters.dropped();
+                    Ok(())
+                }
+                Err(TrySendError::Disconnected(_)) => Err(Closed),
+            },
+            Overflow::DropOldest => {
+                let mut sample = sample;
+                loop {
+                    match self.tx.try_send(sample) {
+                        Ok(()) => return Ok(()),
+                        Err(TrySendError::Full(back)) => {
+                            sample = back;
+                            let oldest = self.oldest.as_ref().expect("DropOldest keeps a receiver");
+                            if oldest.try_recv().is_ok() {
+                                self.counters.dropped();
+                            }
+                        }
+                        Err(TrySendError::Disconnected(_)) => return Err(Closed),
+                    }
+                }
+            }
+        }
+    }
+
+    /// The overflow policy.
+    pub fn overflow(&self) -> Overflow {
+        self.overflow
+    }
+}
+
+impl Consumer {
+    /// The next sample, waiting for one; `None` once every producer is gone and the queue is
+    /// empty.
+    pub fn pop(&self) -> Option<InputSample> {
+        self.rx.recv().ok()
+    }
+
+    /// The next sample if one is queued.
+    pub fn try_pop(&self) -> Result<InputSample, TryRecvError> {
+        self.rx.try_recv()
+    }
+
+    /// Samples queued now.
+    pub fn len(&self) -> usize {
+        self.rx.len()
+    }
+
+    /// Whether nothing is queued now.
+    pub fn is_empty(&self) -> bool {
+        self.rx.is_empty()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample(seq: u64) -> InputSample {
+        InputSample::new(1, seq, seq * 10, &[seq as f64]).unwrap()
+    }
+
+    fn drain(c: &Consumer) -> Vec<u64> {
+        std::iter::from_fn(|| c.try_pop().ok())
+            .map(|s| s.sequence)
+            .collect()
+    }
+
+    #[test]
+    fn drop_oldest_keeps_the_newest_and_counts() {
+        let counters = Arc::new(Counters::new());
+        let (p, c) = bounded(4, Overflow::DropOldest, counters.clone());
+        for seq in 1..=10 {
+            p.push(sample(seq)).unwrap();
+        }
+        assert_eq!(drain(&c), vec![7, 8, 9, 10]);
+        let stats = counters.snapshot();
+        assert_eq!((stats.produced, stats.dropped), (10, 6));
+    }
+
+    #[test]
+    fn drop_newest_keeps_the_first_and_counts() {
+        let counters = Arc::new(Counters::new());
+        let (p, c) = bounded(3, Overflow::DropNewest, counters.clone());
+        for seq in 1..=10 {
+            p.push(sample(seq)).unwrap();
+        }
+        assert_eq!(drain(&c), vec![1, 2, 3]);
+        assert_eq!(counters.snapshot().dropped, 7);
+    }
+
+    #[test]
+    fn block_loses_nothing_and_memory_stays_at_capacity() {
+        let counters = Arc::new(Counters::new());
+        let (p, c) = bounded(2, Overflow::Block, counters.clone());
+        let producer = std::thread::spawn(move || {
+            for seq in 1..=1000 {
+                p.push(sample(seq)).unwrap();
+            }
+        });
+        let mut got = Vec::new();
+        let mut most = 0;
+        while let Some(s) = c.pop() {
+            most = most.max(c.len() + 1);
+            got.push(s.sequence);
+        }
+        producer.join().unwrap();
+        assert_eq!(got, (1..=1000).collect::<Vec<_>>());
+        assert!(most <= 2, "the queue held {most}");
+        assert_eq!(counters.snapshot().dropped, 0);
+    }
+
+    #[test]
+    fn a_gone_consumer_closes_a_blocking_queue() {
+        let (p, c) = bounded(1, Overflow::Block, Arc::new(Counters::new()));
+        drop(c);
+        assert_eq!(p.push(sample(1)), Err(Closed));
+    }
+}

@@ -1,0 +1,142 @@
+//! The sending side of a feed: [`run_sender`] drains the queue into the [`UdpSink`] under the
+//! [`RateLimiter`], on any [`Clock`]; [`Feeder`] runs it on its own thread for a source to feed.
+
+use crate::clock::{Clock, SystemClock};
+use crate::limit::{LimitError, RateLimiter};
+use crate::queue::{self, Consumer, Overflow, Producer};
+use crate::sink::{SinkError, UdpSink};
+use crate::stats::{Counters, Stats};
+use std::net::SocketAddr;
+use std::sync::Arc;
+use std::thread::JoinHandle;
+
+/// Default maximum sending rate, datagrams per second.
+pub const DEFAULT_MAX_RATE: f64 = 1000.0;
+/// Default burst: datagrams that may go back to back before the rate applies.
+pub const DEFAULT_BURST: u32 = 16;
+/// Default queue capacity, samples (96 bytes each).
+pub const DEFAULT_QUEUE: usize = 1024;
+
+/// How a feed sends.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SendConfig {
+    /// Where the datagrams go.
+    pub target: SocketAddr,
+    /// Maximum average rate, datagrams per second.
+    pub max_rate: f64,
+    /// Datagrams that may go back to back.
+    pub burst: u32,
+    /// Capacity of the queue between the source and the sender, samples.
+    pub queue: usize,
+    /// What a full queue does.
+    pub overflow: Overflow,
+}
+
+impl SendConfig {
+    /// The defaults, sending to `target` with the given overflow policy.
+    pub fn new(target: SocketAddr, overflow: Overflow) -> Self {
+        Self {
+            target,
+            max_rate: DEFAULT_MAX_RATE,
+            burst: DEFAULT_BURST,
+            queue: DEFAULT_QUEUE,
+            overflow,
+        }
+    }
+}
+
+/// Why a feed could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum StartError {
+    /// The rate limit is invalid.
+    #[error(transparent)]
+    Limit(#[from] LimitError),
+    /// No socket.
+    #[error(transparent)]
+    Sink(#[from] SinkError),
+    /// The sender thread could not be started.
+    #[error("cannot start the sender thread: {0}")]
+    Thread(std::io::Error),
+}
+
+/// Sends every sample from `queue` until it is closed and empty, each at the earliest time the
+/// limiter allows. A send error is counted (with its text) and the stream goes on.
+pub fn run_sender<C: Clock>(
+    queue: &Consumer,
+    limiter: &mut RateLimiter,
+    clock: &C,
+    sink: &mut UdpSink,
+    counters: &Counters,
+) {
+    while let Some(sample) = queue.pop() {
+        let at = limiter.reserve(clock.now());
+        clock.sleep_until(at);
+        match sink.send(&sample) {
+            Ok(()) => counters.sent(),
+            Err(e) => counters.send_error(e.to_string()),
+        }
+    }
+}
+
+/// A running sender thread and its counters.
+#[derive(Debug)]
+pub struct Feeder {
+    counters: Arc<Counters>,
+    target: SocketAddr,
+    thread: JoinHandle<()>,
+}
+
+impl Feeder {
+    /// Opens the socket and starts the sender thread; the source pushes into the returned
+    /// [`Producer`]. The sender stops once the producer is dropped and the queue is empty.
+    pub fn start(config: &SendConfig) -> Result<(Producer, Feeder), StartError> {
+        let mut limiter = RateLimiter::new(config.max_rate, config.burst)?;
+        let mut sink = UdpSink::new(config.target)?;
+        let counters = Arc::new(Counters::new());
+        let (producer, consumer) = queue::bounded(config.queue, config.overflow, counters.clone());
+        let thread_counters = counters.clone();
+        let thread = std::thread::Builder::new()
+            .name("feed-sender".into())
+            .spawn(move || {
+                run_sender(
+                    &consumer,
+                    &mut limiter,
+                    &SystemClock::new(),
+                    &mut sink,
+                    &thread_counters,
+                );
+            })
+            .map_err(StartError::Thread)?;
+        Ok((
+            producer,
+            Feeder {
+                counters,
+                target: config.target,
+                thread,
+            },
+        ))
+    }
+
+    /// The counters of this feed, shared with the source and the sender.
+    pub fn counters(&self) -> &Arc<Counters> {
+        &self.counters
+    }
+
+    /// Where the datagrams go.
+    pub fn target(&self) -> SocketAddr {
+        self.target
+    }
+
+    /// What happened so far.
+    pub fn stats(&self) -> Stats {
+        self.counters.snapshot()
+    }
+
+    /// Waits until everything queued is sent (the producer must be dropped first), then returns
+    /// the final counts.
+    pub fn finish(self) -> Stats {
+        // A panic in the sender leaves the counters as they were; report those.
+        let _ = self.thread.join();
+        self.counters.snapshot()
+    }
+}

@@ -1,0 +1,10 @@
+//! Integration tests of rhythm-feed: sources end to end into a real UDP socket on loopback, the
+//! evdev mappings on synthetic event sequences, and the device listing on a fake /dev/input.
+
+mod devices;
+mod lines_udp;
+mod mapping;
+mod replay_udp;
+mod sending;
+mod support;
+mod synth_csv;

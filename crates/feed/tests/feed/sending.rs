@@ -1,0 +1,99 @@
+//! The sender: rate limit and bounded queue on a virtual clock, into a real loopback socket.
+
+use crate::support::Receiver;
+use rhythm_feed::clock::{Clock, ManualClock};
+use rhythm_feed::limit::RateLimiter;
+use rhythm_feed::queue::{self, Overflow};
+use rhythm_feed::sender::run_sender;
+use rhythm_feed::sink::UdpSink;
+use rhythm_feed::stats::Counters;
+use rhythm_wire::InputSample;
+use std::sync::Arc;
+use std::time::Duration;
+
+fn sample(seq: u64) -> InputSample {
+    InputSample::new(1, seq, seq * 1000, &[seq as f64, -(seq as f64)]).unwrap()
+}
+
+#[test]
+fn the_sender_keeps_the_rate_on_the_injected_clock() {
+    let rx = Receiver::new();
+    let counters = Arc::new(Counters::new());
+    let (producer, consumer) = queue::bounded(100, Overflow::Block, counters.clone());
+    for seq in 1..=50 {
+        producer.push(sample(seq)).unwrap();
+    }
+    drop(producer);
+    // 10 datagrams/s, bursts of 5: the first 5 at once, then one every 100 ms.
+    let mut limiter = RateLimiter::new(10.0, 5).unwrap();
+    let clock = ManualClock::new();
+    let mut sink = UdpSink::new(rx.addr()).unwrap();
+    run_sender(&consumer, &mut limiter, &clock, &mut sink, &counters);
+    assert_eq!(clock.now(), Duration::from_millis(100 * 45));
+    let got = rx.take(50);
+    assert!(got.iter().map(|s| s.sequence).eq(1..=50));
+    assert_eq!(got[49], sample(50));
+    let stats = counters.snapshot();
+    assert_eq!((stats.sent, stats.send_errors, stats.dropped), (50, 0, 0));
+}
+
+#[test]
+fn a_flood_into_a_full_queue_drops_the_oldest_and_memory_stays_bounded() {
+    let rx = Receiver::new();
+    let counters = Arc::new(Counters::new());
+    let (producer, consumer) = queue::bounded(64, Overflow::DropOldest, counters.clone());
+    for seq in 1..=100_000 {
+        producer.push(sample(seq)).unwrap();
+        assert!(consumer.len() <= 64);
+    }
+    drop(producer);
+    let stats = counters.snapshot();
+    assert_eq!((stats.produced, stats.dropped), (100_000, 100_000 - 64));
+    let mut limiter = RateLimiter::new(1000.0, 1).unwrap();
+    let clock = ManualClock::new();
+    run_sender(
+        &consumer,
+        &mut limiter,
+        &clock,
+        &mut UdpSink::new(rx.addr()).unwrap(),
+        &counters,
+    );
+    // The newest 64 went, and the gap in the sequence tells the receiver what was lost.
+    let got = rx.take(64);
+    assert!(got.iter().map(|s| s.sequence).eq(100_000 - 63..=100_000));
+    assert_eq!(clock.now(), Duration::from_millis(63));
+    assert!(rx.is_quiet(Duration::from_millis(100)));
+}
+
+#[test]
+fn a_send_error_is_counted_and_the_stream_goes_on() {
+    // A sample that breaks the protocol (made by hand, bypassing the constructors) cannot be
+    // encoded: the sender counts it and sends the rest.
+    let rx = Receiver::new();
+    let counters = Arc::new(Counters::new());
+    let (producer, consumer) = queue::bounded(8, Overflow::Block, counters.clone());
+    let mut broken = sample(2);
+    broken.channels[0] = f64::NAN;
+    for s in [sample(1), broken, sample(3)] {
+        producer.push(s).unwrap();
+    }
+    drop(producer);
+    let mut limiter = RateLimiter::new(1000.0, 8).unwrap();
+    run_sender(
+        &consumer,
+        &mut limiter,
+        &ManualClock::new(),
+        &mut UdpSink::new(rx.addr()).unwrap(),
+        &counters,
+    );
+    let got = rx.take(2);
+    assert_eq!((got[0].sequence, got[1].sequence), (1, 3));
+    let stats = counters.snapshot();
+    assert_eq!((stats.sent, stats.send_errors), (2, 1));
+    assert!(
+        stats
+            .last_send_error
+            .unwrap()
+            .starts_with("sample 2 cannot be encoded")
+    );
+}

@@ -1,0 +1,630 @@
+//! The `[daemon]` section of `config/rhythm.toml`: addresses, input channels, the mapping onto the
+//! robot, loop timing, control security, the store and the recorder.
+//!
+//! Every struct rejects unknown keys, every field has a default, and every address defaults to
+//! loopback. [`DaemonConfig::validate`] checks the values and names the offending key by its dotted
+//! path under `daemon.`; nothing is built from a configuration that did not pass it.
+
+use std::net::{IpAddr, SocketAddr};
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+
+/// The most learned DOF the daemon maps onto the robot (the joints of both arms).
+pub const MAX_DOF: usize = 8;
+
+/// An invalid daemon setting: which key, and what was wrong with its value.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("`daemon.{key}`: {message}")]
+pub struct ConfigError {
+    /// Dotted key relative to `[daemon]`.
+    pub key: String,
+    /// What was expected.
+    pub message: String,
+}
+
+fn invalid(key: impl Into<String>, message: impl Into<String>) -> ConfigError {
+    ConfigError {
+        key: key.into(),
+        message: message.into(),
+    }
+}
+
+/// Everything the daemon is configured with.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DaemonConfig {
+    /// UDP addresses.
+    pub net: NetConfig,
+    /// Where the demonstration comes from and how it is read.
+    pub input: InputConfig,
+    /// How learned DOF become joint targets.
+    pub mapping: MappingConfig,
+    /// The 100 Hz loop's scheduling.
+    #[serde(rename = "loop")]
+    pub timing: LoopConfig,
+    /// Who may command the daemon.
+    pub control: ControlConfig,
+    /// The robot link.
+    pub robot: RobotConfig,
+    /// Stored primitives and checkpoints.
+    pub store: StoreConfig,
+    /// The MCAP recorder (`--record`).
+    pub record: RecordConfig,
+    /// Logging to stderr.
+    pub log: LogConfig,
+}
+
+/// `[daemon.net]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NetConfig {
+    /// Where `InputSample` datagrams arrive.
+    pub input: SocketAddr,
+    /// Where `Control` datagrams arrive; replies go back to their sender.
+    pub control: SocketAddr,
+    /// Where `JointState` datagrams arrive; `JointTargets` are sent from this socket, so a joint
+    /// server that answers the sender of its targets reaches it.
+    pub joint_state: SocketAddr,
+    /// The joint server `JointTargets` go to; `JointState` is accepted only from its IP address.
+    pub robot: SocketAddr,
+    /// At most this many datagrams are read from each socket per loop tick (the rest wait in the
+    /// socket's buffer for the next tick, or are dropped by the kernel when it is full).
+    pub max_datagrams_per_tick: usize,
+}
+
+impl Default for NetConfig {
+    fn default() -> Self {
+        let local = |port| SocketAddr::from(([127, 0, 0, 1], port));
+        Self {
+            input: local(7300),
+            control: local(7301),
+            joint_state: local(7302),
+            robot: local(7400),
+            max_datagrams_per_tick: 256,
+        }
+    }
+}
+
+/// One learned DOF: the device channel it comes from and the range that maps onto [−1, 1].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DofSource {
+    /// Name of the DOF (in primitives and status).
+    pub name: String,
+    /// `InputSample.device` it comes from.
+    pub device: u16,
+    /// Channel index within that device's samples, 0..8.
+    pub channel: u8,
+    /// The channel value that maps to −1.
+    pub min: f64,
+    /// The channel value that maps to +1.
+    pub max: f64,
+}
+
+/// `[daemon.input]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct InputConfig {
+    /// The learned DOF, in order: the learner learns each channel normalised onto [−1, 1].
+    pub dofs: Vec<DofSource>,
+    /// A device whose newest sample is older than this (ms) gives no demonstration: learning
+    /// pauses.
+    pub stale_ms: f64,
+    /// The learner runs this far (ms) behind the loop's clock, so that the samples on both sides
+    /// of each learner tick have normally arrived and the tick's value is interpolated, not held.
+    pub delay_ms: f64,
+    /// Samples kept per device (fixed memory): enough for the longest host pause at the device's
+    /// rate.
+    pub buffer: usize,
+}
+
+impl Default for InputConfig {
+    fn default() -> Self {
+        let dof = |name: &str, channel| DofSource {
+            name: name.to_owned(),
+            device: 1,
+            channel,
+            min: -1.0,
+            max: 1.0,
+        };
+        Self {
+            dofs: vec![dof("x", 0), dof("y", 1)],
+            stale_ms: 200.0,
+            delay_ms: 20.0,
+            buffer: 256,
+        }
+    }
+}
+
+/// Joint space or task space.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Space {
+    /// Each DOF drives one joint: q = offset + scale · y.
+    Joint,
+    /// The DOF are a 2-D (or 3-D) hand position on the arm's workspace, solved by IK.
+    Task,
+}
+
+/// Which arm a task-space mapping drives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ArmName {
+    /// Joints 0–3.
+    Right,
+    /// Joints 4–7.
+    Left,
+}
+
+impl ArmName {
+    /// The robot crate's arm.
+    pub fn arm(self) -> rhythm_robot::Arm {
+        match self {
+            ArmName::Right => rhythm_robot::Arm::Right,
+            ArmName::Left => rhythm_robot::Arm::Left,
+        }
+    }
+}
+
+/// One DOF's joint in joint space.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointMap {
+    /// Joint index 0..8 (0–3 right arm, 4–7 left arm: shoulder pitch, roll, upper-arm yaw, elbow).
+    pub joint: usize,
+    /// rad per unit of the normalised DOF.
+    pub scale: f64,
+    /// rad at y = 0.
+    pub offset: f64,
+}
+
+/// `[daemon.mapping]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MappingConfig {
+    /// `"task"` or `"joint"`.
+    pub space: Space,
+    /// Task space: the arm whose hand follows the DOF.
+    pub arm: ArmName,
+    /// Task space with 3 DOF: extent (m) of the third DOF along x (forwards), centred on the
+    /// workspace rectangle.
+    pub depth: f64,
+    /// Joint space: one entry per DOF, in order.
+    pub joints: Vec<JointMap>,
+}
+
+impl Default for MappingConfig {
+    fn default() -> Self {
+        Self {
+            space: Space::Task,
+            arm: ArmName::Right,
+            depth: 0.06,
+            joints: vec![
+                JointMap {
+                    joint: 0,
+                    scale: 0.6,
+                    offset: 0.6,
+                },
+                JointMap {
+                    joint: 3,
+                    scale: 0.5,
+                    offset: -0.8,
+                },
+            ],
+        }
+    }
+}
+
+/// `[daemon.loop]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LoopConfig {
+    /// Deadlines fall this far after each multiple of the period on the monotonic clock (µs), so
+    /// that they do not coincide with other processes' round-millisecond timers.
+    pub offset_us: u64,
+    /// Sleep until this long before each deadline, then spin (µs).
+    pub spin_us: u64,
+    /// SCHED_FIFO priority of the loop thread, 1–99; 0 does not ask for real-time scheduling.
+    pub fifo_priority: i32,
+    /// Lock the process's memory (mlockall) so that the loop never waits for a page fault.
+    pub mlock: bool,
+    /// After a late wake-up the learner runs at most this many missed ticks (catch-up); the
+    /// rest of a longer pause is dropped and counted.
+    pub catch_up_max: u32,
+}
+
+impl Default for LoopConfig {
+    fn default() -> Self {
+        Self {
+            offset_us: 370,
+            spin_us: 150,
+            fifo_priority: 80,
+            mlock: true,
+            catch_up_max: 50,
+        }
+    }
+}
+
+/// `[daemon.control]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControlConfig {
+    /// Networks control datagrams are accepted from (CIDR, e.g. "127.0.0.0/8").
+    pub allow: Vec<String>,
+    /// A file holding the shared secret in hex (16–256 bytes); empty: no authentication.
+    pub key_file: PathBuf,
+    /// How long `rhythm ctl` waits for a reply (ms).
+    pub timeout_ms: u64,
+}
+
+impl Default for ControlConfig {
+    fn default() -> Self {
+        Self {
+            allow: vec!["127.0.0.0/8".to_owned(), "::1/128".to_owned()],
+            key_file: PathBuf::new(),
+            timeout_ms: 2000,
+        }
+    }
+}
+
+/// `[daemon.robot]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RobotConfig {
+    /// Robot model (TOML as config/hoap2.toml); empty: the built-in HOAP-2.
+    pub model: PathBuf,
+    /// A joint state older than this (ms) means the link is lost.
+    pub timeout_ms: f64,
+    /// Send the shaped velocities with the targets (velocity feed-forward).
+    pub send_velocities: bool,
+}
+
+impl Default for RobotConfig {
+    fn default() -> Self {
+        Self {
+            model: PathBuf::new(),
+            timeout_ms: 100.0,
+            send_velocities: true,
+        }
+    }
+}
+
+/// `[daemon.store]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StoreConfig {
+    /// Directory of stored primitives (`NAME.json`) and the checkpoint (`checkpoint.json`).
+    pub dir: PathBuf,
+    /// Seconds of learning between checkpoints.
+    pub checkpoint_interval_s: f64,
+}
+
+impl Default for StoreConfig {
+    fn default() -> Self {
+        Self {
+            dir: PathBuf::from("rhythm-store"),
+            checkpoint_interval_s: 1.0,
+        }
+    }
+}
+
+/// `[daemon.record]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RecordConfig {
+    /// Ticks queued for the recorder; a full queue drops ticks (counted), never blocks the loop.
+    pub queue: usize,
+}
+
+impl Default for RecordConfig {
+    fn default() -> Self {
+        Self { queue: 2048 }
+    }
+}
+
+/// Log line format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LogFormat {
+    /// Human-readable lines.
+    Plain,
+    /// One JSON object per line.
+    Json,
+}
+
+/// `[daemon.log]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LogConfig {
+    /// `"plain"` or `"json"`.
+    pub format: LogFormat,
+    /// A `tracing` filter, e.g. "info" or "rhythm_daemon=debug".
+    pub level: String,
+}
+
+impl Default for LogConfig {
+    fn default() -> Self {
+        Self {
+            format: LogFormat::Plain,
+            level: "info".to_owned(),
+        }
+    }
+}
+
+/// An IP network: an address and a prefix length.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct IpNet {
+    addr: IpAddr,
+    prefix: u8,
+}
+
+impl IpNet {
+    /// Parses `a.b.c.d/n`, `x::y/n`, or a bare address (a single host).
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let (addr, prefix) = match text.split_once('/') {
+            Some((a, p)) => (a, Some(p)),
+            None => (text, None),
+        };
+        let addr: IpAddr = addr
+            .trim()
+            .parse()
+            .map_err(|_| format!("`{text}` is not an IP address or network"))?;
+        let max = if addr.is_ipv4() { 32 } else { 128 };
+        let prefix = match prefix {
+            Some(p) => p
+                .trim()
+                .parse::<u8>()
+                .ok()
+                .filter(|p| *p <= max)
+                .ok_or_else(|| format!("`{text}`: prefix must be 0..={max}"))?,
+            None => max,
+        };
+        Ok(Self { addr, prefix })
+    }
+
+    /// Whether `ip` is in the network (an IPv4-mapped IPv6 address counts as IPv4).
+    pub fn contains(&self, ip: IpAddr) -> bool {
+        let ip = match ip {
+            IpAddr::V6(v6) => v6.to_ipv4_mapped().map(IpAddr::V4).unwrap_or(ip),
+            v4 => v4,
+        };
+        match (self.addr, ip) {
+            (IpAddr::V4(net), IpAddr::V4(ip)) => {
+                let mask = u32::MAX
+                    .checked_shl(32 - u32::from(self.prefix))
+                    .unwrap_or(0);
+                u32::from(net) & mask == u32::from(ip) & mask
+            }
+            (IpAddr::V6(net), IpAddr::V6(ip)) => {
+                let mask = u128::MAX
+                    .checked_shl(128 - u32::from(self.prefix))
+                    .unwrap_or(0);
+                u128::from(net) & mask == u128::from(ip) & mask
+            }
+            _ => false,
+        }
+    }
+}
+
+impl DaemonConfig {
+    /// Checks every value; `dt` is the learner's tick, which is also the loop's period.
+    pub fn validate(&self, dt: f64) -> Result<(), ConfigError> {
+        let n = self.input.dofs.len();
+        if !(1..=MAX_DOF).contains(&n) {
+            return Err(invalid(
+                "input.dofs",
+                format!("need 1..={MAX_DOF} DOF, got {n}"),
+            ));
+        }
+        for (i, d) in self.input.dofs.iter().enumerate() {
+            let at = |f: &str| format!("input.dofs[{i}].{f}");
+            if d.name.trim().is_empty() || d.name.trim() != d.name {
+                return Err(invalid(
+                    at("name"),
+                    "must be non-empty, without surrounding spaces",
+                ));
+            }
+            if self.input.dofs[..i].iter().any(|o| o.name == d.name) {
+                return Err(invalid(at("name"), format!("`{}` appears twice", d.name)));
+            }
+            if usize::from(d.channel) >= rhythm_wire::MAX_CHANNELS {
+                return Err(invalid(
+                    at("channel"),
+                    format!("must be 0..{}", rhythm_wire::MAX_CHANNELS),
+                ));
+            }
+            if !(d.min.is_finite() && d.max.is_finite() && d.min != d.max) {
+                return Err(invalid(at("max"), "min and max must be finite and differ"));
+            }
+            if self.input.dofs[..i]
+                .iter()
+                .any(|o| o.device == d.device && o.channel == d.channel)
+            {
+                return Err(invalid(
+                    at("channel"),
+                    "two DOF read the same device channel",
+                ));
+            }
+        }
+        let positive = |key: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(invalid(key, format!("must be finite and > 0, got {v}")))
+            }
+        };
+        positive("input.stale_ms", self.input.stale_ms)?;
+        if !(self.input.delay_ms.is_finite()
+            && self.input.delay_ms >= 0.0
+            && self.input.delay_ms < self.input.stale_ms)
+        {
+            return Err(invalid(
+                "input.delay_ms",
+                format!(
+                    "must be in [0, input.stale_ms), got {}",
+                    self.input.delay_ms
+                ),
+            ));
+        }
+        if !(4..=65536).contains(&self.input.buffer) {
+            return Err(invalid("input.buffer", "must be 4..=65536 samples"));
+        }
+        if !(1..=4096).contains(&self.net.max_datagrams_per_tick) {
+            return Err(invalid("net.max_datagrams_per_tick", "must be 1..=4096"));
+        }
+        let m = &self.mapping;
+        match m.space {
+            Space::Task => {
+                if !(2..=3).contains(&n) {
+                    return Err(invalid(
+                        "mapping.space",
+                        format!("task space needs 2 or 3 DOF (a hand position), got {n}"),
+                    ));
+                }
+                positive("mapping.depth", m.depth)?;
+            }
+            Space::Joint => {
+                if m.joints.len() != n {
+                    return Err(invalid(
+                        "mapping.joints",
+                        format!("needs one entry per DOF: {n}, got {}", m.joints.len()),
+                    ));
+                }
+                for (i, j) in m.joints.iter().enumerate() {
+                    if j.joint >= rhythm_robot::JOINT_COUNT {
+                        return Err(invalid(
+                            format!("mapping.joints[{i}].joint"),
+                            "must be 0..8",
+                        ));
+                    }
+                    if m.joints[..i].iter().any(|o| o.joint == j.joint) {
+                        return Err(invalid(
+                            format!("mapping.joints[{i}].joint"),
+                            "two DOF drive the same joint",
+                        ));
+                    }
+                    if !(j.scale.is_finite() && j.offset.is_finite()) {
+                        return Err(invalid(
+                            format!("mapping.joints[{i}].scale"),
+                            "scale and offset must be finite",
+                        ));
+                    }
+                }
+            }
+        }
+        let t = &self.timing;
+        let period_us = dt * 1e6;
+        if t.offset_us as f64 >= period_us {
+            return Err(invalid("loop.offset_us", "must be less than the period"));
+        }
+        if t.spin_us as f64 >= period_us {
+            return Err(invalid("loop.spin_us", "must be less than the period"));
+        }
+        if !(0..=99).contains(&t.fifo_priority) {
+            return Err(invalid("loop.fifo_priority", "must be 0..=99"));
+        }
+        if !(1..=10_000).contains(&t.catch_up_max) {
+            return Err(invalid("loop.catch_up_max", "must be 1..=10000"));
+        }
+        if self.control.allow.is_empty() {
+            return Err(invalid(
+                "control.allow",
+                "must name at least one network (loopback: \"127.0.0.0/8\")",
+            ));
+        }
+        for (i, a) in self.control.allow.iter().enumerate() {
+            IpNet::parse(a).map_err(|e| invalid(format!("control.allow[{i}]"), e))?;
+        }
+        if self.control.timeout_ms == 0 {
+            return Err(invalid("control.timeout_ms", "must be > 0"));
+        }
+        positive("robot.timeout_ms", self.robot.timeout_ms)?;
+        positive(
+            "store.checkpoint_interval_s",
+            self.store.checkpoint_interval_s,
+        )?;
+        if self.store.dir.as_os_str().is_empty() {
+            return Err(invalid("store.dir", "must not be empty"));
+        }
+        if !(16..=1 << 20).contains(&self.record.queue) {
+            return Err(invalid("record.queue", "must be 16..=1048576 ticks"));
+        }
+        Ok(())
+    }
+
+    /// The allowlist, parsed (valid after [`validate`](Self::validate)).
+    pub fn allowlist(&self) -> Vec<IpNet> {
+        self.control
+            .allow
+            .iter()
+            .filter_map(|a| IpNet::parse(a).ok())
+            .collect()
+    }
+
+    /// The DOF names, in order.
+    pub fn dof_names(&self) -> Vec<String> {
+        self.input.dofs.iter().map(|d| d.name.clone()).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_on_loopback() {
+        let c = DaemonConfig::default();
+        c.validate(0.01).unwrap();
+        for a in [c.net.input, c.net.control, c.net.joint_state, c.net.robot] {
+            assert!(a.ip().is_loopback(), "{a}");
+        }
+    }
+
+    #[test]
+    fn networks() {
+        let n = IpNet::parse("127.0.0.0/8").unwrap();
+        assert!(n.contains("127.1.2.3".parse().unwrap()));
+        assert!(n.contains("::ffff:127.0.0.1".parse().unwrap()));
+        assert!(!n.contains("10.0.0.1".parse().unwrap()));
+        assert!(!n.contains("::1".parse().unwrap()));
+        let h = IpNet::parse("::1").unwrap();
+        assert!(h.contains("::1".parse().unwrap()));
+        assert!(
+            IpNet::parse("0.0.0.0/0")
+                .unwrap()
+                .contains("8.8.8.8".parse().unwrap())
+        );
+        assert!(IpNet::parse("1.2.3.4/33").is_err());
+        assert!(IpNet::parse("nonsense").is_err());
+    }
+
+    #[test]
+    fn bad_values_name_their_key() {
+        let mut c = DaemonConfig::default();
+        c.input.dofs.truncate(1);
+        assert_eq!(c.validate(0.01).unwrap_err().key, "mapping.space");
+        let mut c = DaemonConfig::default();
+        c.input.dofs[1].channel = 0;
+        assert_eq!(c.validate(0.01).unwrap_err().key, "input.dofs[1].channel");
+        let mut c = DaemonConfig::default();
+        c.control.allow = vec!["300.1.1.1".into()];
+        assert_eq!(c.validate(0.01).unwrap_err().key, "control.allow[0]");
+        let mut c = DaemonConfig::default();
+        c.mapping.space = Space::Joint;
+        c.mapping.joints[1].joint = 0;
+        assert_eq!(c.validate(0.01).unwrap_err().key, "mapping.joints[1].joint");
+        let mut c = DaemonConfig::default();
+        c.timing.offset_us = 20_000;
+        assert_eq!(c.validate(0.01).unwrap_err().key, "loop.offset_us");
+        let mut c = DaemonConfig::default();
+        c.input.delay_ms = 300.0;
+        assert_eq!(c.validate(0.01).unwrap_err().key, "input.delay_ms");
+    }
+
+    #[test]
+    fn unknown_keys_are_rejected() {
+        let e = serde_json::from_str::<DaemonConfig>(r#"{"loop": {"spin": 1}}"#).unwrap_err();
+        assert!(e.to_string().contains("spin"), "{e}");
+    }
+}

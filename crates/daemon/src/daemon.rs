@@ -1,0 +1,930 @@
+//! The daemon assembled: sockets bound, the loop thread, the recorder thread, and the tokio side
+//! that serves control, writes checkpoints, saves, loads and recognises primitives, and shuts
+//! everything down cleanly on SIGINT, SIGTERM or a `Shutdown` command.
+//!
+//! [`Daemon::bind`] binds every socket first, so a port in use is an error naming the port and
+//! the key that sets it before any thread starts; [`Daemon::spawn`] starts the threads and
+//! returns a [`DaemonHandle`].
+
+use std::net::{SocketAddr, UdpSocket};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use crossbeam_channel::Sender;
+use rhythm_io::primitive_file;
+use rhythm_learner::recognize::{Compare, rank};
+use rhythm_learner::{Learner, LearnerParams, Primitive};
+use rhythm_robot::RobotModel;
+use rhythm_wire::{Command, ControlKey, MAX_DATAGRAM, Message, Mode, Reply, ReplyCode};
+use serde_json::json;
+use tokio::sync::Notify;
+
+use crate::config::{ConfigError, DaemonConfig};
+use crate::control::{Gate, RateLimit, read_key, reply_text};
+use crate::controller::{Controller, ControllerError, Settings, check_learner};
+use crate::record::RecordError;
+use crate::runtime::{self, LoopCommand, LoopEvent, LoopShell, Purpose, ShellParts, Timing};
+use crate::snapshot::Snapshot;
+use crate::status::PortCounters;
+
+/// The checkpoint's file name in the store.
+pub const CHECKPOINT: &str = "checkpoint.json";
+
+/// Snapshot buffers per learner: enough for a checkpoint, a save and a recognise in flight.
+const SNAPSHOTS: usize = 4;
+
+/// How `rhythm daemon` was started.
+#[derive(Debug, Clone, Default)]
+pub struct Options {
+    /// Continue replay from the store's checkpoint.
+    pub resume: bool,
+    /// Record every tick to this MCAP file.
+    pub record: Option<PathBuf>,
+    /// Stop cleanly on SIGINT and SIGTERM.
+    pub handle_signals: bool,
+}
+
+/// Why the daemon could not start or stopped with an error.
+#[derive(Debug, thiserror::Error)]
+pub enum DaemonError {
+    /// A socket could not be bound.
+    #[error("cannot listen for {what} on {addr} (`daemon.{key}`): {source}{hint}")]
+    Bind {
+        /// What the socket is for.
+        what: &'static str,
+        /// The configuration key of its address.
+        key: &'static str,
+        /// The address.
+        addr: SocketAddr,
+        /// The OS error.
+        source: std::io::Error,
+        /// Advice.
+        hint: &'static str,
+    },
+    /// The configuration is invalid.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// The robot model could not be read.
+    #[error("robot model: {0}")]
+    Model(String),
+    /// The control key could not be read.
+    #[error("control key: {0}")]
+    Key(String),
+    /// The store could not be used.
+    #[error("store {path}: {source}")]
+    Store {
+        /// The directory.
+        path: PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
+    /// `--resume` found nothing usable.
+    #[error("cannot resume: {0}")]
+    Resume(String),
+    /// The learner does not fit the configuration.
+    #[error(transparent)]
+    Controller(#[from] ControllerError),
+    /// The learner's parameters are invalid.
+    #[error("{0}")]
+    Learner(String),
+    /// The recording failed.
+    #[error("recording: {0}")]
+    Record(#[from] RecordError),
+    /// A thread failed.
+    #[error("{0}")]
+    Thread(String),
+}
+
+/// The addresses the daemon listens on (with the ports the OS chose for port 0).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Addrs {
+    /// Input samples.
+    pub input: SocketAddr,
+    /// Control.
+    pub control: SocketAddr,
+    /// Joint states (targets are sent from here).
+    pub joint_state: SocketAddr,
+}
+
+/// What a daemon did, when it has stopped.
+#[derive(Debug, Clone, Default)]
+pub struct Summary {
+    /// Checkpoints written.
+    pub checkpoints: u64,
+    /// The recording and its tick count, if recording.
+    pub recorded: Option<(PathBuf, u64)>,
+    /// The last status JSON, taken while stopping.
+    pub final_status: Option<String>,
+}
+
+/// A daemon with its sockets bound, not yet running.
+#[derive(Debug)]
+pub struct Daemon {
+    config: DaemonConfig,
+    model: RobotModel,
+    key: Option<ControlKey>,
+    input: UdpSocket,
+    control: UdpSocket,
+    robot: UdpSocket,
+    robot_addr: SocketAddr,
+    learner: Box<Learner>,
+    params: LearnerParams,
+    options: Options,
+}
+
+fn bind(what: &'static str, key: &'static str, addr: SocketAddr) -> Result<UdpSocket, DaemonError> {
+    let socket = UdpSocket::bind(addr).map_err(|source| DaemonError::Bind {
+        what,
+        key,
+        addr,
+        hint: if source.kind() == std::io::ErrorKind::AddrInUse {
+            " — is another rhythm daemon running? Stop it, or give this one other ports"
+        } else {
+            ""
+        },
+        source,
+    })?;
+    socket
+        .set_nonblocking(true)
+        .map_err(|source| DaemonError::Bind {
+            what,
+            key,
+            addr,
+            hint: "",
+            source,
+        })?;
+    Ok(socket)
+}
+
+impl Daemon {
+    /// Validates the configuration, binds every socket, reads the model and the key, prepares the
+    /// store and the learner (resumed from the checkpoint with `options.resume`).
+    pub fn bind(
+        config: &DaemonConfig,
+        params: &LearnerParams,
+        options: Options,
+    ) -> Result<Self, DaemonError> {
+        params
+            .validate()
+            .map_err(|e| DaemonError::Learner(e.to_string()))?;
+        config.validate(params.dt)?;
+        let model = if config.robot.model.as_os_str().is_empty() {
+            RobotModel::hoap2()
+        } else {
+            let path = &config.robot.model;
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| DaemonError::Model(format!("{}: {e}", path.display())))?;
+            RobotModel::from_toml_str(&text)
+                .map_err(|e| DaemonError::Model(format!("{}: {e}", path.display())))?
+        };
+        let key = if config.control.key_file.as_os_str().is_empty() {
+            None
+        } else {
+            Some(read_key(&config.control.key_file).map_err(DaemonError::Key)?)
+        };
+        let dir = &config.store.dir;
+        std::fs::create_dir_all(dir).map_err(|source| DaemonError::Store {
+            path: dir.clone(),
+            source,
+        })?;
+        let n_dof = config.input.dofs.len();
+        let (learner, params) = if options.resume {
+            let path = dir.join(CHECKPOINT);
+            let p = primitive_file::load(&path).map_err(|e| DaemonError::Resume(e.to_string()))?;
+            let learner = Learner::from_primitive(&p)
+                .map_err(|e| DaemonError::Resume(format!("{}: {e}", path.display())))?;
+            (learner, p.params)
+        } else {
+            let learner =
+                Learner::new(params, n_dof).map_err(|e| DaemonError::Learner(e.to_string()))?;
+            (learner, params.clone())
+        };
+        // The loop's period is the learner's dt (a resumed primitive brings its own).
+        check_learner(&learner, n_dof, (params.dt * 1e9).round() as u64).map_err(|e| {
+            if options.resume {
+                DaemonError::Resume(e.to_string())
+            } else {
+                e.into()
+            }
+        })?;
+        let net = &config.net;
+        let input = bind("input samples", "net.input", net.input)?;
+        let control = bind("control commands", "net.control", net.control)?;
+        let robot = bind("joint states", "net.joint_state", net.joint_state)?;
+        Ok(Self {
+            config: config.clone(),
+            model,
+            key,
+            input,
+            control,
+            robot,
+            robot_addr: net.robot,
+            learner: Box::new(learner),
+            params,
+            options,
+        })
+    }
+
+    /// The bound addresses.
+    pub fn addrs(&self) -> Addrs {
+        let local = |s: &UdpSocket, fallback| s.local_addr().unwrap_or(fallback);
+        Addrs {
+            input: local(&self.input, self.config.net.input),
+            control: local(&self.control, self.config.net.control),
+            joint_state: local(&self.robot, self.config.net.joint_state),
+        }
+    }
+
+    /// Sends targets to `addr` instead of `daemon.net.robot` (for a joint server started after
+    /// the daemon's sockets were bound, as `rhythm demo` does).
+    pub fn set_robot(&mut self, addr: SocketAddr) {
+        self.robot_addr = addr;
+    }
+
+    /// Whether the learner starts replaying (resumed).
+    pub fn resumed(&self) -> bool {
+        self.options.resume
+    }
+
+    /// Starts the loop, the recorder and the I/O side.
+    pub fn spawn(self) -> Result<DaemonHandle, DaemonError> {
+        let addrs = self.addrs();
+        let Daemon {
+            config,
+            model,
+            key,
+            input,
+            control,
+            robot,
+            robot_addr,
+            learner,
+            params,
+            options,
+        } = self;
+        let settings = Settings::new(&config, params.dt);
+        let timing = Timing {
+            period_ns: settings.period_ns,
+            offset_ns: config.timing.offset_us * 1000,
+            spin_ns: config.timing.spin_us * 1000,
+            fifo_priority: config.timing.fifo_priority,
+            mlock: config.timing.mlock,
+        };
+        let snapshots = snapshot_pool(&learner);
+        let kernel_timestamps = crate::rt::enable_timestamps(&input).is_ok()
+            && crate::rt::enable_timestamps(&robot).is_ok();
+        let controller = Controller::new(&config, settings.clone(), &model, learner)?;
+        let (command_tx, command_rx) = crossbeam_channel::bounded(64);
+        let (event_tx, event_rx) = crossbeam_channel::bounded(256);
+
+        let mut recorder: Option<(PathBuf, JoinHandle<Result<u64, RecordError>>)> = None;
+        let record_tx = match &options.record {
+            Some(path) => {
+                // Fail now, not in the thread, if the file cannot be created.
+                std::fs::File::create(path).map_err(|source| RecordError::Io {
+                    path: path.clone(),
+                    source,
+                })?;
+                let (tx, rx) = crossbeam_channel::bounded(config.record.queue);
+                let (mono, wall) = (crate::rt::monotonic_ns(), crate::rt::realtime_ns());
+                let p = path.clone();
+                let handle = std::thread::Builder::new()
+                    .name("rhythm-record".into())
+                    .spawn(move || crate::record::record(&p, rx, mono, wall))
+                    .map_err(|e| DaemonError::Thread(format!("cannot start the recorder: {e}")))?;
+                recorder = Some((path.clone(), handle));
+                Some(tx)
+            }
+            None => None,
+        };
+        let shell = LoopShell::new(ShellParts {
+            controller,
+            input,
+            robot,
+            robot_addr,
+            max_per_tick: config.net.max_datagrams_per_tick,
+            commands: command_rx,
+            events: event_tx,
+            record: record_tx,
+            snapshots,
+            kernel_timestamps,
+        });
+        let loop_thread = std::thread::Builder::new()
+            .name("rhythm-loop".into())
+            .spawn(move || runtime::run(shell, timing))
+            .map_err(|e| DaemonError::Thread(format!("cannot start the loop thread: {e}")))?;
+
+        let (bridge_tx, bridge_rx) = tokio::sync::mpsc::channel(256);
+        std::thread::Builder::new()
+            .name("rhythm-bridge".into())
+            .spawn(move || {
+                for event in event_rx.iter() {
+                    if bridge_tx.blocking_send(event).is_err() {
+                        break;
+                    }
+                }
+            })
+            .map_err(|e| DaemonError::Thread(format!("cannot start the event bridge: {e}")))?;
+
+        let stop = Arc::new(Notify::new());
+        let stop_io = stop.clone();
+        control
+            .set_nonblocking(true)
+            .map_err(|e| DaemonError::Thread(e.to_string()))?;
+        let floor = crate::client::next_counter();
+        let gate = Gate::new(config.allowlist(), key, floor);
+        let supervisor = Supervisor {
+            names: config.dof_names(),
+            store: config.store.dir.clone(),
+            n_dof: config.input.dofs.len(),
+            period_ns: settings.period_ns,
+            params,
+            gate,
+            commands: command_tx,
+            pending: Vec::new(),
+            next_id: 1,
+            checkpoints: 0,
+            stopping: false,
+            final_status: None,
+            last_loop_ports: None,
+            write_errors: RateLimit::new(Duration::from_secs(10)),
+            handle_signals: options.handle_signals,
+        };
+        let io_thread = std::thread::Builder::new()
+            .name("rhythm-io".into())
+            .spawn(move || -> Result<Summary, DaemonError> {
+                let rt = tokio::runtime::Builder::new_current_thread()
+                    .enable_all()
+                    .build()
+                    .map_err(|e| DaemonError::Thread(format!("cannot start tokio: {e}")))?;
+                let mut supervisor = supervisor;
+                let served = rt.block_on(supervisor.serve(control, bridge_rx, stop_io));
+                let shell = loop_thread
+                    .join()
+                    .map_err(|_| DaemonError::Thread("the loop thread panicked".into()))?;
+                drop(shell);
+                let mut summary = Summary {
+                    checkpoints: supervisor.checkpoints,
+                    recorded: None,
+                    final_status: supervisor.final_status.take(),
+                };
+                if let Some((path, handle)) = recorder {
+                    let ticks = handle
+                        .join()
+                        .map_err(|_| DaemonError::Thread("the recorder panicked".into()))??;
+                    tracing::info!(path = %path.display(), ticks, "recording written");
+                    summary.recorded = Some((path, ticks));
+                }
+                served?;
+                Ok(summary)
+            })
+            .map_err(|e| DaemonError::Thread(format!("cannot start the I/O thread: {e}")))?;
+        tracing::info!(
+            input = %addrs.input, control = %addrs.control, joint_state = %addrs.joint_state,
+            robot = %robot_addr, "daemon running"
+        );
+        Ok(DaemonHandle {
+            addrs,
+            stop,
+            thread: io_thread,
+        })
+    }
+
+    /// Runs until SIGINT, SIGTERM or a `Shutdown` command.
+    pub fn run(self) -> Result<Summary, DaemonError> {
+        self.spawn()?.join()
+    }
+}
+
+fn snapshot_pool(learner: &Learner) -> Vec<Snapshot> {
+    let mut pool = Vec::with_capacity(SNAPSHOTS);
+    for _ in 0..SNAPSHOTS {
+        pool.push(Snapshot::for_learner(learner));
+    }
+    pool
+}
+
+/// A running daemon.
+#[derive(Debug)]
+pub struct DaemonHandle {
+    addrs: Addrs,
+    stop: Arc<Notify>,
+    thread: JoinHandle<Result<Summary, DaemonError>>,
+}
+
+impl DaemonHandle {
+    /// The bound addresses.
+    pub fn addrs(&self) -> Addrs {
+        self.addrs
+    }
+
+    /// Asks the daemon to stop cleanly (final checkpoint, recording closed).
+    pub fn shutdown(&self) {
+        self.stop.notify_one();
+    }
+
+    /// Waits until the daemon has stopped.
+    pub fn join(self) -> Result<Summary, DaemonError> {
+        self.thread
+            .join()
+            .map_err(|_| DaemonError::Thread("the I/O thread panicked".into()))?
+    }
+
+    /// Whether the daemon has stopped.
+    pub fn is_finished(&self) -> bool {
+        self.thread.is_finished()
+    }
+}
+
+#[derive(Debug)]
+enum Waiting {
+    /// The reply is the loop's outcome.
+    Outcome,
+    /// The reply is the status JSON.
+    Status,
+    /// A status for the periodic log, no reply.
+    Log,
+    /// The final status, while stopping.
+    Final,
+    /// Save the snapshot under this name.
+    Save(String),
+    /// Rank the store against the snapshot.
+    Recognize,
+    /// A load; its parameters become current when done.
+    Load(Box<LearnerParams>),
+}
+
+#[derive(Debug)]
+struct Pending {
+    id: u64,
+    to: Option<(SocketAddr, u64)>,
+    deadline: Instant,
+    waiting: Waiting,
+}
+
+struct Supervisor {
+    names: Vec<String>,
+    store: PathBuf,
+    n_dof: usize,
+    period_ns: u64,
+    params: LearnerParams,
+    gate: Gate,
+    commands: Sender<LoopCommand>,
+    pending: Vec<Pending>,
+    next_id: u64,
+    checkpoints: u64,
+    stopping: bool,
+    final_status: Option<String>,
+    last_loop_ports: Option<(PortCounters, PortCounters)>,
+    write_errors: RateLimit,
+    handle_signals: bool,
+}
+
+async fn next_signal(signal: &mut Option<tokio::signal::unix::Signal>) {
+    match signal {
+        Some(s) => {
+            s.recv().await;
+        }
+        None => std::future::pending::<()>().await,
+    }
+}
+
+impl Supervisor {
+    async fn serve(
+        &mut self,
+        control: UdpSocket,
+        mut events: tokio::sync::mpsc::Receiver<LoopEvent>,
+        stop: Arc<Notify>,
+    ) -> Result<(), DaemonError> {
+        let socket = tokio::net::UdpSocket::from_std(control)
+            .map_err(|e| DaemonError::Thread(format!("control socket: {e}")))?;
+        use tokio::signal::unix::{SignalKind, signal};
+        let (mut sigint, mut sigterm) = if self.handle_signals {
+            (
+                signal(SignalKind::interrupt()).ok(),
+                signal(SignalKind::terminate()).ok(),
+            )
+        } else {
+            (None, None)
+        };
+        let mut buf = [0u8; MAX_DATAGRAM];
+        let mut housekeeping = tokio::time::interval(Duration::from_millis(100));
+        let mut last_log = Instant::now();
+        loop {
+            tokio::select! {
+                received = socket.recv_from(&mut buf) => {
+                    if let Ok((n, from)) = received {
+                        self.on_datagram(&socket, &buf[..n], from).await;
+                    }
+                }
+                event = events.recv() => match event {
+                    Some(LoopEvent::Stopped) | None => break,
+                    Some(event) => self.on_event(&socket, event).await,
+                },
+                _ = stop.notified() => self.begin_shutdown("requested"),
+                _ = next_signal(&mut sigint) => self.begin_shutdown("SIGINT"),
+                _ = next_signal(&mut sigterm) => self.begin_shutdown("SIGTERM"),
+                _ = housekeeping.tick() => {
+                    self.expire(&socket).await;
+                    if last_log.elapsed() >= Duration::from_secs(10) {
+                        last_log = Instant::now();
+                        self.ask(LoopCommand::Status { id: 0 }, None, Waiting::Log);
+                    }
+                }
+            }
+        }
+        // Answer whatever is still waiting: the loop is gone.
+        for p in std::mem::take(&mut self.pending) {
+            if let Some((to, counter)) = p.to {
+                send_reply(
+                    &socket,
+                    to,
+                    counter,
+                    ReplyCode::Failed,
+                    "the daemon stopped",
+                )
+                .await;
+            }
+        }
+        Ok(())
+    }
+
+    fn begin_shutdown(&mut self, why: &str) {
+        if self.stopping {
+            return;
+        }
+        self.stopping = true;
+        tracing::info!("stopping ({why}): final checkpoint");
+        self.ask(LoopCommand::Status { id: 0 }, None, Waiting::Final);
+        // Shutdown is not a request with an id: the loop answers with its last snapshot.
+        let _ = self.commands.send(LoopCommand::Shutdown);
+    }
+
+    /// Sends a command with a fresh id to the loop and remembers who waits for it.
+    fn ask(
+        &mut self,
+        command: LoopCommand,
+        to: Option<(SocketAddr, u64)>,
+        waiting: Waiting,
+    ) -> bool {
+        let id = self.next_id;
+        self.next_id += 1;
+        let command = match command {
+            LoopCommand::SetMode { mode, .. } => LoopCommand::SetMode { id, mode },
+            LoopCommand::Modulate { modulation, .. } => LoopCommand::Modulate { id, modulation },
+            LoopCommand::ResetFault { .. } => LoopCommand::ResetFault { id },
+            LoopCommand::Status { .. } => LoopCommand::Status { id },
+            LoopCommand::Snapshot { purpose, .. } => LoopCommand::Snapshot { id, purpose },
+            LoopCommand::Load {
+                learner, snapshots, ..
+            } => LoopCommand::Load {
+                id,
+                learner,
+                snapshots,
+            },
+            other => other,
+        };
+        if self.commands.try_send(command).is_err() {
+            return false;
+        }
+        self.pending.push(Pending {
+            id,
+            to,
+            deadline: Instant::now() + Duration::from_secs(2),
+            waiting,
+        });
+        true
+    }
+
+    async fn on_datagram(
+        &mut self,
+        socket: &tokio::net::UdpSocket,
+        bytes: &[u8],
+        from: SocketAddr,
+    ) {
+        let Ok(control) = self.gate.admit(bytes, from, Instant::now()) else {
+            return;
+        };
+        let to = Some((from, control.counter));
+        let asked = match control.command {
+            Command::SetMode(mode) => {
+                self.ask(LoopCommand::SetMode { id: 0, mode }, to, Waiting::Outcome)
+            }
+            Command::Modulate(modulation) => self.ask(
+                LoopCommand::Modulate { id: 0, modulation },
+                to,
+                Waiting::Outcome,
+            ),
+            Command::ResetFault => {
+                self.ask(LoopCommand::ResetFault { id: 0 }, to, Waiting::Outcome)
+            }
+            Command::Status => self.ask(LoopCommand::Status { id: 0 }, to, Waiting::Status),
+            Command::Save(name) => self.ask(
+                LoopCommand::Snapshot {
+                    id: 0,
+                    purpose: Purpose::Save(name),
+                },
+                to,
+                Waiting::Save(name.as_str().to_owned()),
+            ),
+            Command::Recognize => self.ask(
+                LoopCommand::Snapshot {
+                    id: 0,
+                    purpose: Purpose::Recognize,
+                },
+                to,
+                Waiting::Recognize,
+            ),
+            Command::Load(name) => match self.prepare_load(name.as_str()) {
+                Ok((learner, params)) => {
+                    let snapshots = snapshot_pool(&learner);
+                    self.ask(
+                        LoopCommand::Load {
+                            id: 0,
+                            learner,
+                            snapshots,
+                        },
+                        to,
+                        Waiting::Load(Box::new(params)),
+                    )
+                }
+                Err((code, text)) => {
+                    send_reply(socket, from, control.counter, code, &text).await;
+                    return;
+                }
+            },
+            Command::Shutdown => {
+                send_reply(socket, from, control.counter, ReplyCode::Ok, "stopping").await;
+                self.begin_shutdown("Shutdown command");
+                return;
+            }
+            Command::Push(_) => {
+                send_reply(
+                    socket,
+                    from,
+                    control.counter,
+                    ReplyCode::Unsupported,
+                    "the daemon does not serve Push: send it to the simulator",
+                )
+                .await;
+                return;
+            }
+        };
+        if !asked {
+            send_reply(
+                socket,
+                from,
+                control.counter,
+                ReplyCode::Failed,
+                "the loop is busy",
+            )
+            .await;
+        }
+    }
+
+    fn prepare_load(
+        &self,
+        name: &str,
+    ) -> Result<(Box<Learner>, LearnerParams), (ReplyCode, String)> {
+        let path = self.store.join(format!("{name}.json"));
+        if !path.exists() {
+            return Err((
+                ReplyCode::NotFound,
+                format!("no primitive `{name}` in {}", self.store.display()),
+            ));
+        }
+        let p = primitive_file::load(&path).map_err(|e| (ReplyCode::Failed, e.to_string()))?;
+        let learner = Learner::from_primitive(&p)
+            .map_err(|e| (ReplyCode::Failed, format!("{}: {e}", path.display())))?;
+        check_learner(&learner, self.n_dof, self.period_ns)
+            .map_err(|e| (ReplyCode::Rejected, format!("{}: {e}", path.display())))?;
+        Ok((Box::new(learner), p.params))
+    }
+
+    fn take_pending(&mut self, id: u64) -> Option<Pending> {
+        let i = self.pending.iter().position(|p| p.id == id)?;
+        Some(self.pending.swap_remove(i))
+    }
+
+    async fn on_event(&mut self, socket: &tokio::net::UdpSocket, event: LoopEvent) {
+        match event {
+            LoopEvent::Done { id, outcome } => {
+                let Some(p) = self.take_pending(id) else {
+                    return;
+                };
+                if let (Waiting::Load(params), ReplyCode::Ok) = (&p.waiting, outcome.code) {
+                    self.params = (**params).clone();
+                }
+                if let Some((to, counter)) = p.to {
+                    send_reply(socket, to, counter, outcome.code, outcome.message).await;
+                }
+            }
+            LoopEvent::Status { id, report } => {
+                let Some(p) = self.take_pending(id) else {
+                    return;
+                };
+                let text = report.to_json(&self.gate.counters, self.checkpoints);
+                match p.waiting {
+                    Waiting::Final => {
+                        tracing::info!(status = %text, "final status");
+                        self.final_status = Some(text);
+                    }
+                    Waiting::Log => {
+                        let now = (report.input, report.robot);
+                        if let Some((input, robot)) = self.last_loop_ports {
+                            for (port, before, after) in
+                                [("input", input, now.0), ("joint_state", robot, now.1)]
+                            {
+                                let refused = after.refused() - before.refused();
+                                if refused > 0 {
+                                    tracing::warn!(
+                                        port,
+                                        refused,
+                                        framing = after.framing - before.framing,
+                                        version = after.version - before.version,
+                                        value = after.value - before.value,
+                                        foreign = after.foreign - before.foreign,
+                                        "datagrams refused in the last 10 s"
+                                    );
+                                }
+                            }
+                        }
+                        self.last_loop_ports = Some(now);
+                    }
+                    _ => {
+                        if let Some((to, counter)) = p.to {
+                            send_reply(socket, to, counter, ReplyCode::Ok, &text).await;
+                        }
+                    }
+                }
+            }
+            LoopEvent::Snapshot {
+                id,
+                purpose,
+                snapshot,
+                ..
+            } => {
+                let primitive = snapshot.to_primitive(&self.params, &self.names);
+                let _ = self
+                    .commands
+                    .try_send(LoopCommand::ReturnSnapshot(snapshot));
+                match purpose {
+                    Purpose::Checkpoint | Purpose::Shutdown => self.checkpoint(&primitive),
+                    Purpose::Save(_) | Purpose::Recognize => {
+                        let Some(p) = id.and_then(|id| self.take_pending(id)) else {
+                            return;
+                        };
+                        let (code, text) = match &p.waiting {
+                            Waiting::Save(name) => self.save(name, &primitive),
+                            _ => (ReplyCode::Ok, self.recognize(&primitive)),
+                        };
+                        if let Some((to, counter)) = p.to {
+                            send_reply(socket, to, counter, code, &text).await;
+                        }
+                    }
+                }
+            }
+            LoopEvent::SnapshotSkipped { id, purpose } => {
+                if matches!(purpose, Purpose::Checkpoint | Purpose::Shutdown) {
+                    tracing::warn!(
+                        ?purpose,
+                        "checkpoint skipped: every snapshot buffer was in flight"
+                    );
+                }
+                if let Some(p) = id.and_then(|id| self.take_pending(id))
+                    && let Some((to, counter)) = p.to
+                {
+                    send_reply(socket, to, counter, ReplyCode::Failed, "busy: try again").await;
+                }
+            }
+            LoopEvent::Replaced { learner, snapshots } => drop((learner, snapshots)),
+            LoopEvent::Discard(snapshot) => drop(snapshot),
+            LoopEvent::Stopped => {}
+        }
+    }
+
+    fn checkpoint(&mut self, primitive: &Primitive) {
+        let path = self.store.join(CHECKPOINT);
+        match primitive_file::save(&path, primitive) {
+            Ok(()) => self.checkpoints += 1,
+            Err(e) => {
+                if let Some(held_back) = self.write_errors.allow(Instant::now()) {
+                    tracing::error!(held_back, "checkpoint {}: {e}", path.display());
+                }
+            }
+        }
+    }
+
+    fn save(&self, name: &str, primitive: &Primitive) -> (ReplyCode, String) {
+        let path = self.store.join(format!("{name}.json"));
+        match primitive_file::save(&path, primitive) {
+            Ok(()) => (ReplyCode::Ok, format!("saved {}", path.display())),
+            Err(e) => (ReplyCode::Failed, e.to_string()),
+        }
+    }
+
+    fn recognize(&self, current: &Primitive) -> String {
+        let library = stored_primitives(&self.store);
+        let ranking = rank(current, &library.0, Compare::INVARIANT);
+        let mut ranked: Vec<serde_json::Value> = Vec::new();
+        let mut text = String::new();
+        for (name, similarity) in &ranking.ranked {
+            ranked.push(json!([name, (similarity * 1e4).round() / 1e4]));
+            let candidate = json!({
+                "best": ranking.ranked.first().map(|(n, _)| *n),
+                "ranking": ranked,
+                "refused": library.1.len() + ranking.refused.len(),
+            })
+            .to_string();
+            if candidate.len() > rhythm_wire::TEXT_CAPACITY {
+                break;
+            }
+            text = candidate;
+        }
+        if text.is_empty() {
+            text = json!({
+                "best": null, "ranking": [],
+                "refused": library.1.len() + ranking.refused.len(),
+            })
+            .to_string();
+        }
+        text
+    }
+
+    async fn expire(&mut self, socket: &tokio::net::UdpSocket) {
+        let now = Instant::now();
+        let (expired, kept): (Vec<_>, Vec<_>) = std::mem::take(&mut self.pending)
+            .into_iter()
+            .partition(|p| p.deadline <= now);
+        self.pending = kept;
+        for p in expired {
+            if let Some((to, counter)) = p.to {
+                send_reply(
+                    socket,
+                    to,
+                    counter,
+                    ReplyCode::Failed,
+                    "the loop did not answer in time",
+                )
+                .await;
+            }
+        }
+    }
+}
+
+/// The stored primitives (`NAME.json` except the checkpoint), and the files that could not be
+/// read.
+fn stored_primitives(dir: &Path) -> (Vec<(String, Primitive)>, Vec<String>) {
+    let mut ok = Vec::new();
+    let mut bad = Vec::new();
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return (ok, bad);
+    };
+    let mut paths: Vec<PathBuf> = entries.filter_map(|e| e.ok().map(|e| e.path())).collect();
+    paths.sort();
+    for path in paths {
+        let (Some(stem), Some("json")) = (
+            path.file_stem().and_then(|s| s.to_str()),
+            path.extension().and_then(|s| s.to_str()),
+        ) else {
+            continue;
+        };
+        if path.file_name().and_then(|n| n.to_str()) == Some(CHECKPOINT) || stem.starts_with('.') {
+            continue;
+        }
+        match primitive_file::load(&path) {
+            Ok(p) => ok.push((stem.to_owned(), p)),
+            Err(e) => bad.push(e.to_string()),
+        }
+    }
+    (ok, bad)
+}
+
+async fn send_reply(
+    socket: &tokio::net::UdpSocket,
+    to: SocketAddr,
+    counter: u64,
+    code: ReplyCode,
+    text: &str,
+) {
+    let reply = Reply {
+        counter,
+        code,
+        text: reply_text(text),
+    };
+    let mut buf = [0u8; MAX_DATAGRAM];
+    if let Ok(n) = reply.encode(&mut buf) {
+        let _ = socket.send_to(&buf[..n], to).await;
+    }
+}
+
+/// The mode a [`Mode`] word names (`learn`, `replay`, `hold`).
+pub fn parse_mode(word: &str) -> Option<Mode> {
+    match word {
+        "learn" => Some(Mode::Learn),
+        "replay" => Some(Mode::Replay),
+        "hold" => Some(Mode::Hold),
+        _ => None,
+    }
+}

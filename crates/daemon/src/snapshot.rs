@@ -1,0 +1,155 @@
+//! A copy of the learner's primitive taken on the loop thread without allocating: the loop fills a
+//! preallocated [`Snapshot`] and hands it to the I/O side, which turns it into a
+//! [`Primitive`](rhythm_learner::Primitive) (allocating there) and gives the buffer back.
+
+use rhythm_learner::primitive::{ClockState, DofState, FORMAT, VERSION};
+use rhythm_learner::{Learner, LearnerParams, Mode, Primitive};
+
+/// One DOF of a snapshot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DofSnapshot {
+    /// The clock that drives it.
+    pub clock: usize,
+    /// Its weights.
+    pub w: Vec<f64>,
+    /// g (of replay when replaying, else of learning).
+    pub g: f64,
+    /// r (likewise).
+    pub r: f64,
+    /// y.
+    pub y: f64,
+    /// z.
+    pub z: f64,
+}
+
+/// The state of a learner that makes its primitive, in buffers of a fixed shape.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Snapshot {
+    /// (Ω, Φ) per clock.
+    pub clocks: Vec<(f64, f64)>,
+    /// Per DOF.
+    pub dofs: Vec<DofSnapshot>,
+    /// Whether the learner was replaying.
+    pub replaying: bool,
+}
+
+impl Snapshot {
+    /// A buffer shaped for `learner` (allocates; done off the loop thread or before it starts).
+    pub fn for_learner(learner: &Learner) -> Self {
+        Self {
+            clocks: vec![(0.0, 0.0); learner.n_clocks()],
+            dofs: (0..learner.n_dof())
+                .map(|d| DofSnapshot {
+                    clock: 0,
+                    w: vec![0.0; learner.weights(d).len()],
+                    g: 0.0,
+                    r: 0.0,
+                    y: 0.0,
+                    z: 0.0,
+                })
+                .collect(),
+            replaying: false,
+        }
+    }
+
+    /// Whether this buffer has `learner`'s shape.
+    pub fn fits(&self, learner: &Learner) -> bool {
+        self.clocks.len() == learner.n_clocks()
+            && self.dofs.len() == learner.n_dof()
+            && self
+                .dofs
+                .iter()
+                .enumerate()
+                .all(|(d, s)| s.w.len() == learner.weights(d).len())
+    }
+
+    /// Copies `learner`'s state; never allocates. Returns false (and copies nothing) if the
+    /// buffer does not fit.
+    pub fn fill(&mut self, learner: &Learner) -> bool {
+        if !self.fits(learner) {
+            return false;
+        }
+        self.replaying = learner.mode() == Mode::Replay;
+        for (c, slot) in self.clocks.iter_mut().enumerate() {
+            *slot = (learner.omega(c), learner.phase(c));
+        }
+        for (d, s) in self.dofs.iter_mut().enumerate() {
+            s.clock = learner.clock_of(d);
+            s.w.copy_from_slice(learner.weights(d));
+            (s.g, s.r) = if self.replaying {
+                learner.replay_modulation(d)
+            } else {
+                let out = learner.output(d);
+                (out.g, out.r)
+            };
+            s.y = learner.y(d);
+            s.z = learner.z(d);
+        }
+        true
+    }
+
+    /// The primitive, as [`Learner::primitive`] would give it.
+    pub fn to_primitive(&self, params: &LearnerParams, names: &[String]) -> Primitive {
+        Primitive {
+            format: FORMAT.to_owned(),
+            version: VERSION,
+            params: params.clone(),
+            clocks: self
+                .clocks
+                .iter()
+                .map(|&(omega, phase)| ClockState { omega, phase })
+                .collect(),
+            dofs: self
+                .dofs
+                .iter()
+                .zip(names)
+                .map(|(d, name)| DofState {
+                    name: name.clone(),
+                    clock: d.clock,
+                    w: d.w.clone(),
+                    g: d.g,
+                    r: d.r,
+                    y: d.y,
+                    z: d.z,
+                })
+                .collect(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_snapshot_makes_the_learners_own_primitive() {
+        let params = LearnerParams::default();
+        let mut learner = Learner::new(&params, 2).unwrap();
+        let names = vec!["x".to_owned(), "y".to_owned()];
+        let mut snap = Snapshot::for_learner(&learner);
+        for k in 0..500 {
+            let t = k as f64 * 0.01;
+            learner
+                .step(Some(&[(6.0 * t).sin(), (6.0 * t).cos()]))
+                .unwrap();
+        }
+        assert!(snap.fill(&learner));
+        assert_eq!(
+            snap.to_primitive(&params, &names),
+            learner.primitive(&names)
+        );
+        learner.set_mode(Mode::Replay);
+        learner.set_amplitude(1, 1.5).unwrap();
+        learner.set_goal(0, 0.25).unwrap();
+        learner.set_omega(0, 9.0).unwrap();
+        learner.step(None).unwrap();
+        assert!(snap.fill(&learner));
+        assert_eq!(
+            snap.to_primitive(&params, &names),
+            learner.primitive(&names)
+        );
+        let mut other = params.clone();
+        other.output.n = 30;
+        assert!(!snap.fill(&Learner::new(&other, 2).unwrap()));
+    }
+}

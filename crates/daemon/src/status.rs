@@ -1,0 +1,333 @@
+//! What `rhythm ctl status` reports: the loop's timing histograms, the datagram counters of every
+//! port, the core's state, and the JSON they are printed as (at most one reply text, 1400 bytes).
+
+use rhythm_wire::{DecodeError, ErrorCategory};
+use serde_json::{Value, json};
+
+use crate::controller::{CoreStatus, mode_str};
+use crate::histogram::{Histogram, Percentiles};
+
+/// What the numbers of a port in the status JSON are, in order (`refused` is the sum of every
+/// refusal class; the classes are logged).
+pub const PORT_FIELDS: &str = "rx,ok,refused,tx,tx_err";
+
+/// Counts of one UDP port's datagrams.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct PortCounters {
+    /// Datagrams received.
+    pub received: u64,
+    /// Decoded and taken.
+    pub accepted: u64,
+    /// Refused: not a well-formed rhythm datagram of the expected kind.
+    pub framing: u64,
+    /// Refused: another protocol version.
+    pub version: u64,
+    /// Refused: missing or bad signature.
+    pub auth: u64,
+    /// Refused: a value out of range.
+    pub value: u64,
+    /// Refused: from a sender that is not allowed.
+    pub foreign: u64,
+    /// Refused: a replayed control counter.
+    pub replayed: u64,
+    /// Datagrams sent from this port.
+    pub sent: u64,
+    /// Sends that failed (the socket's buffer was full, or the peer unreachable).
+    pub send_errors: u64,
+}
+
+impl PortCounters {
+    /// Counts a decode error by its class.
+    pub fn refuse(&mut self, e: &DecodeError) {
+        match e.category() {
+            ErrorCategory::Framing => self.framing += 1,
+            ErrorCategory::Version => self.version += 1,
+            ErrorCategory::Auth => self.auth += 1,
+            ErrorCategory::Value => self.value += 1,
+        }
+    }
+
+    /// Datagrams refused for any reason.
+    pub fn refused(&self) -> u64 {
+        self.framing + self.version + self.auth + self.value + self.foreign + self.replayed
+    }
+
+    /// The counters in the order of [`PORT_FIELDS`].
+    pub fn json(&self) -> Value {
+        json!([
+            self.received,
+            self.accepted,
+            self.refused(),
+            self.sent,
+            self.send_errors
+        ])
+    }
+}
+
+/// The loop's timing: histograms of period, lateness and execution time, overruns, missed ticks.
+#[derive(Debug, Clone, Default)]
+pub struct LoopStats {
+    /// Wake-ups.
+    pub ticks: u64,
+    /// Wake-ups that found later deadlines already passed.
+    pub overruns: u64,
+    /// Deadlines skipped.
+    pub missed: u64,
+    /// Time between wake-ups (ns).
+    pub period: Histogram,
+    /// Wake-up after the deadline (ns).
+    pub lateness: Histogram,
+    /// Wall time of a tick's work (ns).
+    pub exec: Histogram,
+    /// CPU time of a tick's work (ns).
+    pub exec_cpu: Histogram,
+}
+
+impl LoopStats {
+    /// Records a wake-up; never allocates.
+    pub fn wake(&mut self, wake: &crate::schedule::Wake) {
+        self.ticks += 1;
+        if wake.missed > 0 {
+            self.overruns += 1;
+            self.missed += wake.missed;
+        }
+        if wake.period > 0 {
+            self.period.record(wake.period);
+        }
+        self.lateness.record(wake.lateness);
+    }
+
+    /// Records a tick's work; never allocates.
+    pub fn work(&mut self, wall_ns: u64, cpu_ns: u64) {
+        self.exec.record(wall_ns);
+        self.exec_cpu.record(cpu_ns);
+    }
+
+    /// The figures, for status.
+    pub fn summary(&self) -> LoopSummary {
+        LoopSummary {
+            ticks: self.ticks,
+            overruns: self.overruns,
+            missed: self.missed,
+            period: self.period.percentiles(),
+            lateness: self.lateness.percentiles(),
+            exec: self.exec.percentiles(),
+            exec_cpu: self.exec_cpu.percentiles(),
+        }
+    }
+}
+
+/// [`LoopStats`] reduced to percentiles.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct LoopSummary {
+    /// Wake-ups.
+    pub ticks: u64,
+    /// Overruns.
+    pub overruns: u64,
+    /// Missed ticks.
+    pub missed: u64,
+    /// Period (ns).
+    pub period: Percentiles,
+    /// Lateness (ns).
+    pub lateness: Percentiles,
+    /// Execution wall time (ns).
+    pub exec: Percentiles,
+    /// Execution CPU time (ns).
+    pub exec_cpu: Percentiles,
+}
+
+/// Everything the loop reports for status; a plain value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopReport {
+    /// The core's state.
+    pub core: CoreStatus,
+    /// Timing.
+    pub timing: LoopSummary,
+    /// Input port.
+    pub input: PortCounters,
+    /// Joint-state port (also sends the targets).
+    pub robot: PortCounters,
+    /// Ticks offered to the recorder and dropped because its queue was full.
+    pub record_sent: u64,
+    /// Dropped ticks.
+    pub record_dropped: u64,
+    /// Whether the loop runs SCHED_FIFO.
+    pub fifo: bool,
+    /// Time since the loop started (ns).
+    pub uptime_ns: u64,
+}
+
+fn round(x: f64, digits: i32) -> Value {
+    let scale = 10f64.powi(digits);
+    let r = (x * scale).round() / scale;
+    if r.is_finite() { json!(r) } else { Value::Null }
+}
+
+/// p50, p90, p99, p99.9 and max in whole µs.
+fn us(p: &Percentiles) -> Value {
+    let f = |ns: u64| (ns + 500) / 1000;
+    json!([f(p.p50), f(p.p90), f(p.p99), f(p.p999), f(p.max)])
+}
+
+impl LoopReport {
+    /// The status JSON; `control` and `checkpoints` are the I/O side's figures.
+    pub fn to_json(&self, control: &PortCounters, checkpoints: u64) -> String {
+        let c = &self.core;
+        let ms = |ns: Option<u64>| ns.map_or(Value::Null, |ns| round(ns as f64 / 1e6, 1));
+        let counters = &c.counters;
+        let value = json!({
+            "mode": mode_str(c.mode),
+            "learned": c.learned,
+            "omega": c.omega[..c.n_clocks].iter().map(|&w| round(w, 4)).collect::<Vec<_>>(),
+            "locked": &c.locked[..c.n_clocks],
+            "learning_error": c.learning_error[..c.n_dof].iter().map(|&e| round(e, 4)).collect::<Vec<_>>(),
+            "demo": c.presence.as_str(),
+            "input_age_ms": ms(c.input_age_ns),
+            "robot": {
+                "link": c.link.as_str(), "age_ms": ms(c.joint_state_age_ns),
+                "status": c.robot_status, "faults": c.robot_faults,
+            },
+            "loop": {
+                "ticks": self.timing.ticks, "overruns": self.timing.overruns,
+                "missed": self.timing.missed, "fifo": self.fifo,
+                "uptime_s": round(self.uptime_ns as f64 / 1e9, 1),
+                "period_us": us(&self.timing.period), "late_us": us(&self.timing.lateness),
+                "exec_us": us(&self.timing.exec), "cpu_us": us(&self.timing.exec_cpu),
+            },
+            "learner": {
+                "ticks": counters.learner_ticks, "learned": counters.learned_ticks,
+                "catch_up": counters.catch_up_ticks, "dropped": counters.dropped_ticks,
+                "rejected": counters.rejected_samples,
+            },
+            "targets": {
+                "sent": counters.targets, "limit_clamps": counters.limit_clamps,
+                "ik_unconverged": counters.ik_unconverged, "resyncs": counters.resyncs,
+            },
+            "tracking": {
+                "joint_mrad": [round(c.tracking_joint_urad.p50 as f64 / 1e3, 2), round(c.tracking_joint_urad.p99 as f64 / 1e3, 2), round(c.tracking_joint_urad.max as f64 / 1e3, 2)],
+                "hand_mm": [round(c.tracking_hand_um.p50 as f64 / 1e3, 2), round(c.tracking_hand_um.p99 as f64 / 1e3, 2), round(c.tracking_hand_um.max as f64 / 1e3, 2)],
+            },
+            "input": {
+                "held": c.input.held, "dup": c.input.duplicates, "late": c.input.late,
+                "unknown": c.input.unknown_device, "restarts": c.input.restarts,
+            },
+            "ports": {
+                "input": self.input.json(), "joint_state": self.robot.json(),
+                "control": control.json(),
+            },
+            "record": {"ticks": self.record_sent, "dropped": self.record_dropped},
+            "checkpoints": checkpoints,
+        });
+        value.to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::MAX_DOF;
+    use crate::controller::{Counters, LinkState};
+    use crate::input::{InputCounters, Presence};
+
+    #[test]
+    fn the_largest_status_fits_one_reply() {
+        // Ten-digit counters (three years at 100 Hz) and durations of a second.
+        let big = 9_999_999_999u64;
+        let second = 999_999_999u64;
+        let pct = Percentiles {
+            count: big,
+            p50: second,
+            p90: second,
+            p99: second,
+            p999: second,
+            max: second,
+        };
+        let core = CoreStatus {
+            mode: rhythm_wire::Mode::Replay,
+            n_dof: MAX_DOF,
+            n_clocks: MAX_DOF,
+            omega: [123.4567; MAX_DOF],
+            locked: [false; MAX_DOF],
+            learning_error: [0.123_456; MAX_DOF],
+            presence: Presence::Interpolated,
+            input_age_ns: Some(big),
+            link: LinkState::Waiting,
+            joint_state_age_ns: Some(big),
+            robot_status: u32::MAX,
+            robot_faults: u32::MAX,
+            learned: true,
+            counters: Counters {
+                learner_ticks: big,
+                catch_up_ticks: big,
+                dropped_ticks: big,
+                learned_ticks: big,
+                rejected_samples: big,
+                targets: big,
+                limit_clamps: big,
+                ik_unconverged: big,
+                joint_states: big,
+                joint_states_stale: big,
+                resyncs: big,
+            },
+            input: InputCounters {
+                accepted: big,
+                unknown_device: big,
+                duplicates: big,
+                late: big,
+                restarts: big,
+                held: big,
+            },
+            tracking_joint_urad: Percentiles {
+                p50: 999_999,
+                p99: 999_999,
+                max: 999_999,
+                ..pct
+            },
+            tracking_hand_um: Percentiles {
+                p50: 999_999,
+                p99: 999_999,
+                max: 999_999,
+                ..pct
+            },
+        };
+        let port = PortCounters {
+            received: big,
+            accepted: big,
+            framing: big,
+            version: big,
+            auth: big,
+            value: big,
+            foreign: big,
+            replayed: big,
+            sent: big,
+            send_errors: big,
+        };
+        let report = LoopReport {
+            core,
+            timing: LoopSummary {
+                ticks: big,
+                overruns: big,
+                missed: big,
+                period: pct,
+                lateness: pct,
+                exec: pct,
+                exec_cpu: pct,
+            },
+            input: port,
+            robot: port,
+            record_sent: big,
+            record_dropped: big,
+            fifo: true,
+            uptime_ns: big,
+        };
+        let text = report.to_json(&port, big);
+        assert!(
+            text.len() <= rhythm_wire::TEXT_CAPACITY,
+            "{} bytes: {text}",
+            text.len()
+        );
+        let v: Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(v["mode"], "replay");
+        assert_eq!(v["omega"].as_array().unwrap().len(), MAX_DOF);
+    }
+}

@@ -4,6 +4,7 @@
 mod devices;
 mod lines_udp;
 mod mapping;
+mod recognition;
 mod replay_udp;
 mod sending;
 mod support;

@@ -48,9 +48,15 @@ fn bench_system(c: &mut Criterion, name: &str, params: &LearnerParams) {
 }
 
 fn bench_steps(c: &mut Criterion) {
-    let mut params = LearnerParams::default();
-    params.canonical.system = CanonicalKind::Pool;
-    bench_system(c, "pool", &params);
+    for (name, system) in [("pll", CanonicalKind::Pll), ("fourier", CanonicalKind::Fourier), ("pool", CanonicalKind::Pool)] {
+        let mut params = LearnerParams::default();
+        params.canonical.system = system;
+        if system != CanonicalKind::Pool {
+            params.output.anchor = rhythm_learner::params::Anchor::Offset;
+            params.output.memory_periods = Some(5.0);
+        }
+        bench_system(c, name, &params);
+    }
 }
 
 criterion_group!(benches, bench_steps);

@@ -13,11 +13,13 @@
 //! Switching modes never moves y, z or Φ: they are states that only integrate.
 //! Nothing here allocates after [`Learner::new`].
 
+use crate::anchor::PeriodMean;
 use crate::canonical::Canonical;
+use crate::canonical::robust::Remap;
 use crate::derivative::SavitzkyGolay;
 use crate::kernels::{Activation, Kernels};
 use crate::output::{Gains, OutputSystem};
-use crate::params::{LearnerParams, ParamError};
+use crate::params::{Anchor, LearnerParams, ParamError};
 use crate::phase::{ClockSample, History, wrap, wrap_pi};
 
 /// What the learner does with each tick.
@@ -91,6 +93,10 @@ pub(crate) struct Clock {
     idle_ticks: u64,
     kernels: Kernels,
     ticks: History<Tick>,
+    /// A re-mapping of the fundamental this tick, to be applied to every DOF of the clock.
+    remap: Option<Remap>,
+    /// Ticks during which learning waits after a re-mapping (the delayed targets straddle it).
+    settle: usize,
 }
 
 impl Clock {
@@ -124,6 +130,26 @@ pub(crate) struct Dof {
     /// Mean square of y_demo − y, exponentially weighted over about one second.
     error_ms: f64,
     demo: f64,
+    /// The demonstration's mean over its last period (the anchor with `Anchor::Offset`).
+    mean: PeriodMean,
+    /// Scratch for re-mapping the weights.
+    scratch: Box<[f64]>,
+    scratch_act: Activation,
+}
+
+impl Dof {
+    /// Carries the learned forcing term over a change of the fundamental: the new weights sample
+    /// the old forcing term at Φ_sw + factor·(c_i − Φ_sw), and z = ẏ/Ω is rescaled so that ẏ does
+    /// not jump. P is reset so that fresh data quickly refine the carried-over shape.
+    fn remap(&mut self, remap: Remap, kernels: &Kernels) {
+        for (i, w) in self.scratch.iter_mut().enumerate() {
+            let old_phase = remap.pivot + remap.factor * wrap_pi(kernels.centre(i) - remap.pivot);
+            kernels.activate(wrap(old_phase), &mut self.scratch_act);
+            *w = self.scratch_act.mean(self.out.weights());
+        }
+        self.out.reset_weights(&self.scratch);
+        self.out.z *= remap.factor;
+    }
 }
 
 /// The two-layer system for several DOF.
@@ -156,6 +182,8 @@ impl Learner {
             beta_z: out.beta_z,
         };
         let delay = params.derivative.window / 2;
+        // The longest period any clock may report, in ticks (for the anchor's window).
+        let longest_period = (1.0 / params.canonical.robust.min_frequency / params.dt).ceil() as usize + 1;
         let blank = Tick {
             sample: ClockSample::default(),
             act: Activation::new(out.n),
@@ -173,6 +201,8 @@ impl Learner {
                     canonical,
                     kernels: Kernels::new(out.n, out.width()),
                     ticks: History::new(delay + 1, blank.clone()),
+                    remap: None,
+                    settle: 0,
                 }
             })
             .collect();
@@ -189,6 +219,9 @@ impl Learner {
                 replay_r: out.r,
                 error_ms: 0.0,
                 demo: out.g,
+                mean: PeriodMean::new(longest_period),
+                scratch: vec![0.0; out.n].into(),
+                scratch_act: Activation::new(out.n),
             })
             .collect();
         Ok(Self {
@@ -302,21 +335,33 @@ impl Learner {
             c.omega = c.canonical.omega();
             c.phase = wrap(c.canonical.phase() + c.offset);
             c.locked = c.canonical.locked();
+            c.remap = c.canonical.take_remap();
+            c.settle = if c.remap.is_some() { self.delay + 1 } else { c.settle.saturating_sub(1) };
             c.record(before, omega);
         }
-        let (g, r) = (self.params.output.g, self.params.output.r);
+        let out = &self.params.output;
         for (d, &y_demo) in self.dofs.iter_mut().zip(demo) {
             let c = &self.clocks[d.clock];
+            if let Some(remap) = c.remap {
+                d.remap(remap, &c.kernels);
+            }
             let e = y_demo - d.out.y;
             d.error_ms = self.error_decay * d.error_ms + (1.0 - self.error_decay) * e * e;
             d.demo = y_demo;
+            d.mean.push(y_demo);
+            let g = match out.anchor {
+                Anchor::Fixed => out.g,
+                Anchor::Offset => d.mean.mean(std::f64::consts::TAU / (c.omega * dt)),
+            };
+            d.out.g = g;
             if let Some(est) = d.sg.push(y_demo) {
                 let then = c.ticks.get(self.delay);
-                if then.sample.locked && then.sample.omega > 0.0 {
-                    let f_targ = self
-                        .gains
-                        .target(est.y, est.yd, est.ydd, then.sample.omega, g); // (11)
-                    d.out.learn(&then.act, f_targ, r);
+                if c.settle == 0 && then.sample.locked && then.sample.omega > 0.0 {
+                    if let Some(periods) = out.memory_periods {
+                        d.out.set_lambda(crate::fastmath::exp(-then.sample.omega * dt / (std::f64::consts::TAU * periods)));
+                    }
+                    let f_targ = self.gains.target(est.y, est.yd, est.ydd, then.sample.omega, g); // (11)
+                    d.out.learn(&then.act, f_targ, out.r);
                 }
             }
             let now = c.current();

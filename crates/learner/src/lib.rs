@@ -22,6 +22,7 @@
 //! assert!((learner.omega(0) - std::f64::consts::TAU).abs() < 0.1);
 //! ```
 
+pub mod anchor;
 pub mod canonical;
 pub mod derivative;
 pub mod fastmath;

@@ -83,9 +83,20 @@ impl OutputSystem {
         self.rls.set_weights(w);
     }
 
+    /// Replaces the learned weights and restarts their inverse covariances at P₀.
+    pub fn reset_weights(&mut self, w: &[f64]) {
+        self.rls.set_weights(w);
+        self.rls.reset_covariance();
+    }
+
     /// The learned forcing term f = Σ Ψ_i w_i r / Σ Ψ_i at amplitude r, for activations `a`.
     pub fn forcing(&self, a: &Activation) -> f64 {
         a.mean(self.rls.weights()) * self.r
+    }
+
+    /// Sets the forgetting factor λ of the next RLS steps.
+    pub fn set_lambda(&mut self, lambda: f64) {
+        self.rls.set_lambda(lambda);
     }
 
     /// One RLS step, eqs. (13)–(15): the target `f_targ` observed at activations `a`, regressor r.

@@ -43,7 +43,22 @@ pub struct LearnerParams {
 }
 
 impl Default for LearnerParams {
+    /// The robust default: the PLL canonical system under its period supervisor, the anchor at
+    /// the demonstration's offset and a memory of five periods. Works on any units and
+    /// frequencies from 0.25 to 6 Hz without tuning (`docs/LEARNER.md`).
     fn default() -> Self {
+        let mut p = Self::paper();
+        p.canonical.system = CanonicalKind::Pll;
+        p.output.anchor = Anchor::Offset;
+        p.output.memory_periods = Some(5.0);
+        p
+    }
+}
+
+impl LearnerParams {
+    /// The paper's system exactly: the pool of eqs. (1)–(5) with its logic block, g fixed and a
+    /// fixed forgetting factor (for reproducing the paper's figures).
+    pub fn paper() -> Self {
         Self {
             dt: 0.01,
             canonical: CanonicalParams::default(),
@@ -64,6 +79,8 @@ pub struct CanonicalParams {
     pub pool: PoolParams,
     /// Parameters of the fixed-frequency clock.
     pub fixed: FixedParams,
+    /// Parameters of the robust canonical systems (normalisation, supervisor, lock, phase).
+    pub robust: RobustParams,
 }
 
 impl Default for CanonicalParams {
@@ -72,6 +89,55 @@ impl Default for CanonicalParams {
             system: CanonicalKind::Pool,
             pool: PoolParams::default(),
             fixed: FixedParams::default(),
+            robust: RobustParams::default(),
+        }
+    }
+}
+
+/// Parameters of the robust canonical systems: the oscillator runs on normalised input under a
+/// period supervisor, with lock hysteresis and a phase whose step per tick is bounded.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RobustParams {
+    /// Harmonics M of the adaptive Fourier series.
+    pub harmonics: usize,
+    /// Coupling K of the adaptive oscillator, on the normalised input (unit-free), 1/s.
+    pub k: f64,
+    /// Learning constant η of the Fourier coefficients (unit-free), 1/s.
+    pub eta: f64,
+    /// Initial frequency ω0 of the adaptive oscillator, rad/s.
+    pub omega0: f64,
+    /// Lowest fundamental the supervisor looks for, Hz.
+    pub min_frequency: f64,
+    /// Highest fundamental the supervisor looks for, Hz.
+    pub max_frequency: f64,
+    /// YIN threshold on the normalised difference d': the first lag below it is the period.
+    pub yin_threshold: f64,
+    /// The input counts as periodic while d' at the period is below this.
+    pub lock_aperiodicity: f64,
+    /// Relative disagreement between oscillator and supervisor tolerated while locked.
+    pub lock_tolerance: f64,
+    /// Supervisor evaluations (5 per second) that a correction must persist before it is applied.
+    pub confirm: usize,
+    /// Largest extra phase step per tick, as a fraction of Ω·dt: Φ never moves by more than
+    /// (1 + phase_margin)·Ω·dt in one tick.
+    pub phase_margin: f64,
+}
+
+impl Default for RobustParams {
+    fn default() -> Self {
+        Self {
+            harmonics: 8,
+            k: 10.0,
+            eta: 0.5,
+            omega0: 2.0 * PI,
+            min_frequency: 0.25,
+            max_frequency: 6.0,
+            yin_threshold: 0.2,
+            lock_aperiodicity: 0.3,
+            lock_tolerance: 0.08,
+            confirm: 3,
+            phase_margin: 0.2,
         }
     }
 }
@@ -86,6 +152,12 @@ pub enum CanonicalKind {
     /// A phase oscillator at a known, fixed frequency (learning with the frequency given, as
     /// before adaptive oscillators; the baseline the adaptive systems are measured against).
     Fixed,
+    /// The adaptive Fourier series of Petrič et al. (2011) on normalised input, under a period
+    /// supervisor, with lock detection and a continuous phase.
+    Fourier,
+    /// A phase-locked loop on the period supervisor: the fundamental's phase fitted over the last
+    /// whole periods, with lock detection and a continuous phase.
+    Pll,
 }
 
 /// Parameters of the fixed-frequency clock.
@@ -167,11 +239,17 @@ pub struct OutputParams {
     pub beta_z: f64,
     /// Forgetting factor λ of eq. (14), per tick, in (0, 1]. Memory time constant dt/(1 − λ).
     pub lambda: f64,
+    /// If set, λ follows the frequency so that the memory is this many periods:
+    /// λ = exp(−Ω·dt / (2π·memory_periods)); `lambda` is then unused.
+    pub memory_periods: Option<f64>,
     /// Initial P_i of eq. (14). The paper: 1.
     pub p0: f64,
     /// Upper bound on P_i: a guard against wind-up of a kernel not visited for a long time.
     pub p_max: f64,
-    /// Anchor point g of eq. (8) used while learning, in the demonstration's units.
+    /// How the anchor g of eq. (8) is set while learning.
+    pub anchor: Anchor,
+    /// Anchor point g of eq. (8) used while learning with `anchor = "fixed"`, in the
+    /// demonstration's units.
     pub g: f64,
     /// Amplitude parameter r of eq. (8) used while learning. The paper: 1.
     pub r: f64,
@@ -185,12 +263,25 @@ impl Default for OutputParams {
             alpha_z: 8.0,
             beta_z: 2.0,
             lambda: 0.995,
+            memory_periods: None,
             p0: 1.0,
             p_max: 1.0e6,
+            anchor: Anchor::Fixed,
             g: 0.0,
             r: 1.0,
         }
     }
+}
+
+/// How the anchor g is set while learning.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Anchor {
+    /// g = `output.g` (the paper): the weights also encode the demonstration's offset.
+    Fixed,
+    /// g = the demonstration's mean over its last period: the weights encode the shape about its
+    /// baseline, and g in replay is the baseline in the demonstration's units.
+    Offset,
 }
 
 impl OutputParams {
@@ -295,6 +386,40 @@ impl LearnerParams {
         finite_non_negative("canonical.pool.eta", pool.eta)?;
         finite_non_negative("canonical.pool.omega_zero", pool.omega_zero)?;
         finite_positive("canonical.fixed.omega", self.canonical.fixed.omega)?;
+        let r = &self.canonical.robust;
+        if !(1..=crate::canonical::fourier::MAX_HARMONICS).contains(&r.harmonics) {
+            return Err(ParamError::new(
+                "canonical.robust.harmonics",
+                format!("must be in 1..={}, got {}", crate::canonical::fourier::MAX_HARMONICS, r.harmonics),
+            ));
+        }
+        finite_non_negative("canonical.robust.k", r.k)?;
+        finite_non_negative("canonical.robust.eta", r.eta)?;
+        finite_positive("canonical.robust.omega0", r.omega0)?;
+        finite_positive("canonical.robust.min_frequency", r.min_frequency)?;
+        finite_positive("canonical.robust.max_frequency", r.max_frequency)?;
+        if r.max_frequency <= r.min_frequency {
+            return Err(ParamError::new("canonical.robust.max_frequency", "must be above min_frequency"));
+        }
+        if r.max_frequency * 4.0 * self.dt > 0.5 {
+            return Err(ParamError::new(
+                "canonical.robust.max_frequency",
+                format!("{} Hz is beyond what the supervisor sees at dt = {} s", r.max_frequency, self.dt),
+            ));
+        }
+        for (key, v) in [
+            ("canonical.robust.yin_threshold", r.yin_threshold),
+            ("canonical.robust.lock_aperiodicity", r.lock_aperiodicity),
+            ("canonical.robust.lock_tolerance", r.lock_tolerance),
+            ("canonical.robust.phase_margin", r.phase_margin),
+        ] {
+            if !(v.is_finite() && v > 0.0 && v < 1.0) {
+                return Err(ParamError::new(key, format!("must be in (0, 1), got {v}")));
+            }
+        }
+        if r.confirm == 0 || r.confirm > 50 {
+            return Err(ParamError::new("canonical.robust.confirm", format!("must be in 1..=50, got {}", r.confirm)));
+        }
         finite("canonical.fixed.phase", self.canonical.fixed.phase)?;
         if !pool.omega0.is_empty() {
             if pool.omega0.len() != pool.m {
@@ -342,6 +467,11 @@ impl LearnerParams {
                 format!("must be in (0, 1], got {}", out.lambda),
             ));
         }
+        if let Some(m) = out.memory_periods
+            && !(m.is_finite() && (0.5..=1000.0).contains(&m))
+        {
+            return Err(ParamError::new("output.memory_periods", format!("must be in [0.5, 1000], got {m}")));
+        }
         finite_positive("output.p0", out.p0)?;
         finite_positive("output.p_max", out.p_max)?;
         if out.p_max < out.p0 {
@@ -388,8 +518,16 @@ mod tests {
     use super::*;
 
     #[test]
-    fn defaults_are_the_papers_and_valid() {
+    fn the_default_is_the_robust_system_and_valid() {
         let p = LearnerParams::default();
+        p.validate().unwrap();
+        assert_eq!(p.canonical.system, CanonicalKind::Pll);
+        assert_eq!(p.output.anchor, Anchor::Offset);
+    }
+
+    #[test]
+    fn the_paper_configuration_has_the_papers_values() {
+        let p = LearnerParams::paper();
         p.validate().unwrap();
         assert_eq!(p.canonical.pool.m, 5);
         assert_eq!(p.canonical.pool.k, 20.0);

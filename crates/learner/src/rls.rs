@@ -28,6 +28,7 @@ pub struct KernelRls {
     /// The forgetting accumulated by every kernel since the last renormalisation, λ^{−ticks}.
     scale: f64,
     inv_lambda: f64,
+    p0: f64,
     p_max: f64,
 }
 
@@ -40,6 +41,7 @@ impl KernelRls {
             q: vec![p0; n].into(),
             scale: 1.0,
             inv_lambda: 1.0 / lambda,
+            p0,
             p_max,
         }
     }
@@ -97,6 +99,18 @@ impl KernelRls {
     /// Replaces the weights (a loaded primitive); P is kept.
     pub fn set_weights(&mut self, w: &[f64]) {
         self.w.copy_from_slice(w);
+    }
+
+    /// Sets the forgetting factor λ for the next updates (it may change every tick).
+    pub fn set_lambda(&mut self, lambda: f64) {
+        debug_assert!(lambda > 0.0 && lambda <= 1.0);
+        self.inv_lambda = 1.0 / lambda;
+    }
+
+    /// Restarts every P_i at P₀.
+    pub fn reset_covariance(&mut self) {
+        self.q.fill(self.p0);
+        self.scale = 1.0;
     }
 
     /// The inverse covariance P_i of kernel i.

@@ -55,7 +55,7 @@ fn no_allocation_per_tick_after_construction() {
         "the counting allocator counts nothing"
     );
     COUNTING.with(|c| c.set(false));
-    for params in [LearnerParams::default()] {
+    for params in [LearnerParams::default(), LearnerParams::paper()] {
         let mut learner = Learner::new(&params, 3).unwrap();
         let mut sample = [0.0; 3];
         COUNTING.with(|c| c.set(true));

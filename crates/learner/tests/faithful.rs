@@ -15,7 +15,7 @@ use rhythm_learner::{Learner, LearnerParams, Mode};
 use std::f64::consts::{PI, TAU};
 
 fn pool(m: usize, omega0: &[f64]) -> LearnerParams {
-    let mut p = LearnerParams::default();
+    let mut p = LearnerParams::paper();
     p.canonical.pool.m = m;
     p.canonical.pool.omega0 = omega0.to_vec();
     p
@@ -77,7 +77,7 @@ fn fig4_five_oscillators_find_the_five_components() {
 
 #[test]
 fn fig8_frequency_within_5_s_and_small_learning_error() {
-    let params = LearnerParams::default();
+    let params = LearnerParams::paper();
     let (_, rows) = run(&params, 30.0, |t| Signal::Fig8.value(t));
     let settled =
         settle_time(&rows, 0.0, 30.0, 0.02, |_| TAU).expect("Ω never settled within 2 % of 2π");
@@ -184,7 +184,7 @@ fn rls_equals_batch_weighted_least_squares() {
 fn known_frequency_replay_is_within_10_percent_of_the_batch_fit() {
     for signal in [Signal::Fig6, Signal::Fig7, Signal::Fig14] {
         let f = |t: f64| signal.value(t);
-        let mut params = LearnerParams::default();
+        let mut params = LearnerParams::paper();
         params.canonical.system = CanonicalKind::Fixed;
         params.canonical.fixed.omega = TAU;
         let (learner, _) = run(&params, 20.0, f);
@@ -211,7 +211,7 @@ fn known_frequency_replay_is_within_10_percent_of_the_batch_fit() {
 
 #[test]
 fn fig10_omega_moves_to_the_lower_fundamental() {
-    let params = LearnerParams::default();
+    let params = LearnerParams::paper();
     let (_, rows) = run(&params, 60.0, |t| Signal::Fig10.value(t));
     let settled =
         settle_time(&rows, FIG10_ONSET, 60.0, 0.02, |_| TAU).expect("Ω never moved to 2π");
@@ -268,7 +268,7 @@ fn switching_modes_never_makes_y_z_or_phase_jump() {
     // Clocks whose own Φ cannot jump, so that any jump would be the switch's: the known-frequency
     // clock, and a converged one-oscillator pool on a sine. (The full pool's Φ jumps by itself when
     // its choice flips between near-duplicate oscillators: the robust default's business.)
-    let mut fixed = LearnerParams::default();
+    let mut fixed = LearnerParams::paper();
     fixed.canonical.system = CanonicalKind::Fixed;
     let one = pool(1, &[TAU]);
     for (name, params, f) in [
@@ -299,7 +299,7 @@ fn switching_modes_never_makes_y_z_or_phase_jump() {
 
 #[test]
 fn bad_samples_are_refused_and_change_nothing() {
-    let mut learner = Learner::new(&LearnerParams::default(), 2).unwrap();
+    let mut learner = Learner::new(&LearnerParams::paper(), 2).unwrap();
     learner.step(Some(&[0.1, 0.2])).unwrap();
     let before = format!("{learner:?}");
     assert!(learner.step(Some(&[f64::NAN, 0.0])).is_err());

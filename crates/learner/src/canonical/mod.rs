@@ -1,10 +1,16 @@
 //! Layer 1, the canonical dynamical system: finds the fundamental frequency Ω and a phase Φ on-line.
 //!
 //! [`Canonical`] is a closed set of systems behind one interface (an enum, so a step is a direct
-//! call and nothing is boxed): the paper's [`pool::Pool`] and the known-frequency [`fixed::Fixed`].
+//! call): the paper's [`pool::Pool`], the known-frequency [`fixed::Fixed`], and the robust
+//! [`robust::Robust`] (an adaptive Fourier series under a period supervisor).
 
 pub mod fixed;
+pub mod demod;
+pub mod fourier;
+pub mod normalize;
+pub mod period;
 pub mod pool;
+pub mod robust;
 
 use crate::params::{CanonicalKind, LearnerParams};
 
@@ -15,6 +21,8 @@ pub enum Canonical {
     Pool(pool::Pool),
     /// A clock at a known frequency.
     Fixed(fixed::Fixed),
+    /// A robust system: the adaptive Fourier series or the PLL under a period supervisor.
+    Robust(Box<robust::Robust>),
 }
 
 impl Canonical {
@@ -29,6 +37,8 @@ impl Canonical {
                 let f = &params.canonical.fixed;
                 Canonical::Fixed(fixed::Fixed::new(f.omega, f.phase))
             }
+            CanonicalKind::Fourier => Canonical::Robust(Box::new(robust::Robust::new(&params.canonical.robust, params.dt, false))),
+            CanonicalKind::Pll => Canonical::Robust(Box::new(robust::Robust::new(&params.canonical.robust, params.dt, true))),
         }
     }
 
@@ -37,6 +47,7 @@ impl Canonical {
         match self {
             Canonical::Pool(p) => p.learn(y, dt),
             Canonical::Fixed(f) => f.advance(dt),
+            Canonical::Robust(r) => r.learn(y, dt),
         }
     }
 
@@ -45,6 +56,7 @@ impl Canonical {
         match self {
             Canonical::Pool(p) => p.free_run(dt),
             Canonical::Fixed(f) => f.advance(dt),
+            Canonical::Robust(r) => r.free_run(dt),
         }
     }
 
@@ -53,6 +65,7 @@ impl Canonical {
         match self {
             Canonical::Pool(p) => p.omega(),
             Canonical::Fixed(f) => f.omega(),
+            Canonical::Robust(r) => r.omega(),
         }
     }
 
@@ -61,6 +74,7 @@ impl Canonical {
         match self {
             Canonical::Pool(p) => p.phase(),
             Canonical::Fixed(f) => f.phase(),
+            Canonical::Robust(r) => r.phase(),
         }
     }
 
@@ -69,6 +83,16 @@ impl Canonical {
     pub fn locked(&self) -> bool {
         match self {
             Canonical::Pool(_) | Canonical::Fixed(_) => true,
+            Canonical::Robust(r) => r.locked(),
+        }
+    }
+
+    /// A change of the fundamental by an integer ratio since the last call, for the learner to
+    /// re-map the weights onto the new phase.
+    pub fn take_remap(&mut self) -> Option<robust::Remap> {
+        match self {
+            Canonical::Robust(r) => r.take_remap(),
+            Canonical::Pool(_) | Canonical::Fixed(_) => None,
         }
     }
 }

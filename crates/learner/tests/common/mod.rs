@@ -3,6 +3,8 @@
 
 #![allow(dead_code, missing_docs)]
 
+pub mod cases;
+
 use rhythm_learner::kernels::{Activation, Kernels};
 use rhythm_learner::lwr::{self, Prior};
 use rhythm_learner::output::{Gains, OutputSystem};

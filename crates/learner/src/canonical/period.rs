@@ -1,0 +1,331 @@
+//! A supervisor of the period: an on-line, YIN-style estimate of the fundamental period on a few
+//! seconds of input, independent of any oscillator's state.
+//!
+//! It takes the raw input: d' is a ratio of differences, so neither the units nor an offset
+//! change it, and a time-invariant input is what the difference function needs (normalising by
+//! running statistics that are still settling would make a periodic input look aperiodic).
+//!
+//! The input is decimated by `D` (two cascaded box filters of D samples, then one sample in D),
+//! and for every lag τ = 1..L (decimated samples) the difference function
+//! d(τ) = Σ_j ρ^{n−j} (x_j − x_{j−τ})² is kept up to date with exponential forgetting ρ, at a
+//! cost of L multiply-adds per decimated sample. Every few decimated samples the cumulative-mean
+//! normalised difference d'(τ) = d(τ) τ / Σ_{k ≤ τ} d(k) is searched (de Cheveigné and Kawahara
+//! 2002): the period is the first lag whose d' dips below the threshold, refined by parabolic
+//! interpolation. Taking the first dip rather than the deepest is what prefers the fundamental
+//! over its multiples; d' at that lag is the aperiodicity (0: exactly periodic; about 1: noise).
+//! The period is then measured again at the dip of its highest multiple in range, k times more
+//! finely: a 5 Hz fundamental spans only 5 decimated samples, its twentieth multiple 100.
+
+/// What the supervisor concludes from the last few seconds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PeriodEstimate {
+    /// The fundamental period, s; None while nothing periodic is found.
+    pub period: Option<f64>,
+    /// d' at the chosen lag (or the smallest d' when none is below the threshold): 0 is exactly
+    /// periodic, about 1 is white noise.
+    pub aperiodicity: f64,
+    /// Mean of d(τ) over the lags, relative to twice the input's variance: about 1 for a moving
+    /// signal, near 0 for a constant.
+    pub activity: f64,
+}
+
+/// The incremental YIN estimator.
+#[derive(Debug, Clone)]
+pub struct PeriodSupervisor {
+    decimation: usize,
+    dt_dec: f64,
+    started: bool,
+    /// Two cascaded box filters of `decimation` samples: rings and running sums.
+    box1: Box<[f64]>,
+    box2: Box<[f64]>,
+    sums: [f64; 2],
+    head: usize,
+    tick: usize,
+    /// Decimated samples, stored twice over so that any window is contiguous.
+    x: Box<[f64]>,
+    x_head: usize,
+    x_count: usize,
+    /// d(τ) for τ = 1..=lags (index τ − 1).
+    d: Box<[f64]>,
+    /// Exponentially weighted sums of x and x² and their weight, for the variance.
+    sum_x: f64,
+    sum_x2: f64,
+    weight: f64,
+    rho: f64,
+    min_lag: usize,
+    threshold: f64,
+    evaluate_every: usize,
+    since_evaluation: usize,
+    /// Scratch for d'.
+    dn: Box<[f64]>,
+    estimate: PeriodEstimate,
+}
+
+impl PeriodSupervisor {
+    /// A supervisor for periods in [`min_period`, `max_period`] s of a signal sampled every `dt`,
+    /// decimated by `decimation`, with a forgetting time constant `window` s and YIN `threshold`.
+    pub fn new(dt: f64, decimation: usize, min_period: f64, max_period: f64, window: f64, threshold: f64) -> Self {
+        assert!(decimation >= 1 && min_period > 0.0 && max_period > min_period && window > 0.0);
+        let dt_dec = dt * decimation as f64;
+        // One lag beyond the longest period so that its dip has a right-hand neighbour.
+        let lags = (max_period / dt_dec).ceil() as usize + 2;
+        let min_lag = ((min_period / dt_dec).floor() as usize).max(2);
+        Self {
+            decimation,
+            dt_dec,
+            started: false,
+            box1: vec![0.0; decimation].into(),
+            box2: vec![0.0; decimation].into(),
+            sums: [0.0; 2],
+            head: 0,
+            tick: 0,
+            x: vec![0.0; 2 * (lags + 1)].into(),
+            x_head: 0,
+            x_count: 0,
+            d: vec![0.0; lags].into(),
+            sum_x: 0.0,
+            sum_x2: 0.0,
+            weight: 0.0,
+            rho: (-dt_dec / window).exp(),
+            min_lag,
+            threshold,
+            // Five times a second.
+            evaluate_every: ((0.2 / dt_dec).round() as usize).max(1),
+            since_evaluation: 0,
+            dn: vec![0.0; lags].into(),
+            estimate: PeriodEstimate {
+                period: None,
+                aperiodicity: 1.0,
+                activity: 0.0,
+            },
+        }
+    }
+
+    /// The latest estimate.
+    pub fn estimate(&self) -> PeriodEstimate {
+        self.estimate
+    }
+
+    /// Sets the forgetting time constant, s (to follow the period found: a few periods long).
+    pub fn set_window(&mut self, window: f64) {
+        self.rho = (-self.dt_dec / window).exp();
+    }
+
+    /// Forgets everything.
+    pub fn reset(&mut self) {
+        self.started = false;
+        self.box1.fill(0.0);
+        self.box2.fill(0.0);
+        self.sums = [0.0; 2];
+        self.tick = 0;
+        self.x_count = 0;
+        self.d.fill(0.0);
+        (self.sum_x, self.sum_x2, self.weight) = (0.0, 0.0, 0.0);
+        self.estimate = PeriodEstimate {
+            period: None,
+            aperiodicity: 1.0,
+            activity: 0.0,
+        };
+    }
+
+    /// Adds one input sample; returns true when the estimate was re-evaluated.
+    #[inline]
+    pub fn push(&mut self, u: f64) -> bool {
+        let n = self.decimation as f64;
+        if !self.started {
+            // Start the filters at the first sample, not from zero: no start-up step.
+            self.started = true;
+            self.box1.fill(u);
+            self.box2.fill(u);
+            self.sums = [n * u, n * u];
+        }
+        // Two box filters of D samples: a triangular low-pass against aliasing.
+        self.sums[0] += u - self.box1[self.head];
+        self.box1[self.head] = u;
+        let stage1 = self.sums[0] / n;
+        self.sums[1] += stage1 - self.box2[self.head];
+        self.box2[self.head] = stage1;
+        self.head += 1;
+        if self.head == self.decimation {
+            self.head = 0;
+        }
+        self.tick += 1;
+        if self.tick < self.decimation {
+            return false;
+        }
+        self.tick = 0;
+        self.add_decimated(self.sums[1] / n)
+    }
+
+    fn add_decimated(&mut self, x: f64) -> bool {
+        let cap = self.d.len() + 1;
+        self.x[self.x_head] = x;
+        self.x[self.x_head + cap] = x;
+        // x[x_head] is now the newest; x[x_head + cap − τ] is τ samples older.
+        let newest = self.x_head + cap;
+        let filled = self.x_count.min(self.d.len());
+        let history = &self.x[newest - filled..newest];
+        for (d, old) in self.d[..filled].iter_mut().zip(history.iter().rev()) {
+            let diff = x - old;
+            *d = self.rho * *d + diff * diff;
+        }
+        self.sum_x = self.rho * self.sum_x + x;
+        self.sum_x2 = self.rho * self.sum_x2 + x * x;
+        self.weight = self.rho * self.weight + 1.0;
+        self.x_head += 1;
+        if self.x_head == cap {
+            self.x_head = 0;
+        }
+        self.x_count += 1;
+        self.since_evaluation += 1;
+        // Evaluate once there are two of the shortest periods; lags beyond half the history are
+        // not looked at until there is data for them.
+        if self.since_evaluation >= self.evaluate_every && self.x_count >= 4 * self.min_lag {
+            self.since_evaluation = 0;
+            self.evaluate();
+            return true;
+        }
+        false
+    }
+
+    /// The lag of the dip at index i (lag i + 1), refined by a parabola through its neighbours.
+    fn dip(&self, i: usize) -> f64 {
+        let (a, b, c) = (self.dn[i - 1], self.dn[i], self.dn[i + 1]);
+        let denominator = a - 2.0 * b + c;
+        let shift = if denominator > 0.0 { (0.5 * (a - c) / denominator).clamp(-0.5, 0.5) } else { 0.0 };
+        i as f64 + 1.0 + shift
+    }
+
+    fn evaluate(&mut self) {
+        // Lags up to two thirds of the history: each lag's sum is divided by the weight of the
+        // terms it has summed, (1 − ρ^m)/(1 − ρ) after m terms, so that a long lag with fewer terms
+        // so far is compared fairly.
+        let lags = self.d.len().min(2 * self.x_count / 3);
+        let mut cumulative = 0.0;
+        // ρ^m for lag 1, then one factor 1/ρ fewer per lag (m falls by one).
+        let mut rho_m = crate::fastmath::exp(self.x_count.saturating_sub(1) as f64 * self.rho.ln());
+        let inv_rho = 1.0 / self.rho;
+        for (tau, (&d, dn)) in self.d[..lags].iter().zip(self.dn.iter_mut()).enumerate() {
+            let w = (1.0 - rho_m) / (1.0 - self.rho);
+            rho_m = (rho_m * inv_rho).min(1.0);
+            let d = if w > 0.0 { d / w } else { 0.0 };
+            cumulative += d;
+            let tau = (tau + 1) as f64;
+            *dn = if cumulative > 0.0 { d * tau / cumulative } else { 1.0 };
+        }
+        let mean_d = cumulative / lags as f64;
+        // The mean squared difference of an aperiodic signal is twice its variance.
+        let mean = self.sum_x / self.weight;
+        let variance = (self.sum_x2 / self.weight - mean * mean).max(0.0);
+        let activity = if variance > 0.0 { mean_d / (2.0 * variance) } else { 0.0 };
+        // First lag (≥ the shortest period) below the threshold, then down to its local minimum.
+        let first = (self.min_lag - 1..lags - 1).find(|&i| self.dn[i] < self.threshold);
+        let best = match first {
+            Some(mut i) => {
+                while i + 1 < lags - 1 && self.dn[i + 1] < self.dn[i] {
+                    i += 1;
+                }
+                Some(i)
+            }
+            None => None,
+        };
+        let (index, aperiodicity) = match best {
+            Some(i) => (Some(i), self.dn[i]),
+            None => {
+                let deepest = (self.min_lag - 1..lags - 1).min_by(|&a, &b| self.dn[a].total_cmp(&self.dn[b]));
+                (None, deepest.map_or(1.0, |i| self.dn[i]))
+            }
+        };
+        let period = index.filter(|&i| i > 0 && i + 1 < lags).map(|i| {
+            let first = self.dip(i);
+            // A periodic signal dips again at every multiple of its period: the dip at the
+            // highest multiple in range measures the period k times more finely.
+            let multiples = (lags - 2) as f64 / first;
+            let mut refined = first;
+            for k in (2..=multiples.floor() as usize).rev() {
+                let centre = (k as f64 * first).round() as usize;
+                let half = ((0.25 * first).round() as usize).max(1);
+                let (lo, hi) = (centre.saturating_sub(half).max(1), (centre + half).min(lags - 2));
+                if lo > hi {
+                    continue;
+                }
+                // The lag index of the deepest point near k·T (index = lag − 1).
+                let j = (lo - 1..hi).min_by(|&a, &b| self.dn[a].total_cmp(&self.dn[b])).unwrap_or(centre - 1);
+                if j > 0 && self.dn[j] < self.threshold {
+                    refined = self.dip(j) / k as f64;
+                    break;
+                }
+            }
+            refined * self.dt_dec
+        });
+        self.estimate = PeriodEstimate {
+            period,
+            aperiodicity,
+            activity,
+        };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::signals::Signal;
+    use std::f64::consts::TAU;
+
+    fn supervisor() -> PeriodSupervisor {
+        PeriodSupervisor::new(0.01, 4, 0.15, 4.0, 4.0, 0.2)
+    }
+
+    fn run(f: impl Fn(f64) -> f64, seconds: f64) -> PeriodEstimate {
+        let mut s = supervisor();
+        for k in 0..(seconds / 0.01) as usize {
+            s.push(f(k as f64 * 0.01));
+        }
+        s.estimate()
+    }
+
+    #[test]
+    fn finds_the_fundamental_of_the_papers_signals() {
+        for (signal, period) in [
+            (Signal::Fig4, 1.0),
+            (Signal::Fig6, 1.0),
+            (Signal::Fig7, 1.0),
+            (Signal::Fig8, 1.0),
+            (Signal::Fig9, 2.0),
+            (Signal::Fig14, 1.0),
+        ] {
+            let e = run(|t| signal.value(t), 20.0);
+            let found = e.period.unwrap_or_else(|| panic!("{}: nothing periodic, {e:?}", signal.name()));
+            assert!((found - period).abs() < 0.02 * period, "{}: {found} s, {e:?}", signal.name());
+            assert!(e.aperiodicity < 0.05 && e.activity > 0.3, "{}: {e:?}", signal.name());
+        }
+    }
+
+    #[test]
+    fn covers_a_third_of_a_hertz_to_five_hertz() {
+        for f in [0.3, 0.5, 1.0, 2.0, 3.5, 5.0] {
+            let e = run(|t| (TAU * f * t).sin() + 0.5 * (2.0 * TAU * f * t).cos(), 20.0);
+            let found = e.period.unwrap();
+            assert!((found * f - 1.0).abs() < 0.03, "{f} Hz: {found} s");
+        }
+    }
+
+    #[test]
+    fn white_noise_constants_and_ramps_are_not_periodic() {
+        let mut state = 0x2545_F491_4F6C_DD1Du64;
+        let mut noise = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut s = supervisor();
+        for _ in 0..2000 {
+            s.push(noise());
+        }
+        let e = s.estimate();
+        assert!(e.period.is_none() && e.aperiodicity > 0.5, "noise: {e:?}");
+        let e = run(|_| 3.0, 20.0);
+        assert!(e.period.is_none() && e.activity == 0.0, "constant: {e:?}");
+    }
+}

@@ -3,6 +3,7 @@
 pub mod feed;
 pub mod learn;
 pub mod replay;
+pub mod sim;
 
 use crate::config::{self, Config};
 use anyhow::Result;
@@ -16,6 +17,9 @@ pub enum Command {
     Learn(learn::LearnArgs),
     /// Replay a learned primitive, optionally modulated, into a trace.
     Replay(replay::ReplayArgs),
+    /// Run the simulated HOAP-2 arms: a 1 kHz joint server that follows JointTargets over UDP
+    /// and reports JointState.
+    Sim(sim::SimArgs),
     /// Send a demonstration to the daemon: from stdin, a recording, a synthetic movement, a
     /// mouse or a Wii Remote.
     Feed(feed::FeedArgs),
@@ -27,6 +31,7 @@ impl Command {
         match self {
             Command::Learn(a) => learn::run(a),
             Command::Replay(a) => replay::run(a),
+            Command::Sim(a) => sim::run(a),
             Command::Feed(a) => feed::run(a),
         }
     }

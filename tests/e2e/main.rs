@@ -2,4 +2,5 @@
 
 mod feed_cli;
 mod learn_cli;
+mod sim_cli;
 mod support;

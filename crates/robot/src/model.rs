@@ -466,15 +466,15 @@ impl RobotModel {
             gear_ratio: 400.0,
             viscous_friction: 0.02,
             coulomb_friction: 0.05,
-            kp: 12.0,
-            ki: 40.0,
-            kd: 0.45,
+            kp: 40.0,
+            ki: 200.0,
+            kd: 1.0,
             integral_limit: 2.0,
         };
         let servo_distal = ServoParams {
-            kp: 8.0,
-            ki: 30.0,
-            kd: 0.2,
+            kp: 25.0,
+            ki: 130.0,
+            kd: 0.4,
             ..servo_shoulder
         };
         let joint = |min, max, mass, com_z, servo| JointSpec {

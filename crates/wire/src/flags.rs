@@ -110,8 +110,8 @@ macro_rules! bit_set {
 bit_set! {
     /// What a joint server is doing now; recomputed for every [`JointState`](crate::JointState).
     StatusFlags {
-        /// No target arrived within the hold timeout (~30 ms): decelerating to, or holding, the
-        /// current position.
+        /// No target arrived within the hold timeout (~30 ms), or none yet, or faulted:
+        /// decelerating to, or holding, the current position.
         HOLDING = 0,
         /// The last expected target is missing: the server extrapolates from the previous ones.
         EXTRAPOLATING = 1,
@@ -122,7 +122,7 @@ bit_set! {
         TORQUE_SATURATED = 3,
         /// An external push (`Control` `Push`) is being applied.
         PUSH_ACTIVE = 4,
-        /// No target has been received since start or since the last fault reset.
+        /// No target has been received since start or since a WATCHDOG fault was reset.
         AWAITING_TARGET = 5,
     }
 }
@@ -132,7 +132,8 @@ bit_set! {
     FaultFlags {
         /// No target for the fault timeout (~500 ms): the watchdog stopped following targets.
         WATCHDOG = 0,
-        /// A joint reached a hard stop.
+        /// A joint hit a hard stop at or above the server's fault speed (slower contacts are
+        /// only counted).
         HARD_STOP = 1,
         /// The server lost more time than it may integrate after a pause, so its simulated time
         /// slipped behind the wall clock.

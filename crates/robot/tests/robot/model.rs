@@ -52,7 +52,7 @@ fn unknown_key_is_rejected_at_every_level() {
         ),
         ("[joints.elbow.servo]", "[joints.elbow.srvo]", "srvo"),
         ("[arms.left.workspace]", "[arms.left.workspac]", "workspac"),
-        ("kd = 0.2", "kd = 0.2\nkf = 0.1", "kf"),
+        ("kd = 0.4", "kd = 0.4\nkf = 0.1", "kf"),
         ("width = 0.1", "width = 0.1\ndepth = 0.1", "depth"),
         ("mass = 0.168", "mass = 0.168\ninertia = 1e-4", "inertia"),
     ] {

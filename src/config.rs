@@ -16,6 +16,8 @@ pub struct Config {
     pub learner: LearnerParams,
     /// Modulation applied by `rhythm replay`.
     pub replay: ReplayConfig,
+    /// The daemon: addresses, input, mapping, loop, control, robot link, store, recorder, logs.
+    pub daemon: rhythm_daemon::DaemonConfig,
 }
 
 /// Modulation of a replayed primitive; absent keys keep the primitive's values.
@@ -99,6 +101,10 @@ pub fn load(file: Option<&Path>, sets: &[String]) -> Result<Config> {
         .learner
         .validate()
         .map_err(|e| anyhow!("{source}: `learner.{}`: {}", e.key, e.message))?;
+    config
+        .daemon
+        .validate(config.learner.dt)
+        .map_err(|e| anyhow!("{source}: {e}"))?;
     Ok(config)
 }
 

@@ -1,5 +1,8 @@
 //! The subcommands: one module each, with its arguments and its `run`.
 
+pub mod ctl;
+pub mod daemon;
+pub mod demo;
 pub mod feed;
 pub mod learn;
 pub mod replay;
@@ -23,6 +26,14 @@ pub enum Command {
     /// Send a demonstration to the daemon: from stdin, a recording, a synthetic movement, a
     /// mouse or a Wii Remote.
     Feed(feed::FeedArgs),
+    /// The real-time controller: learns the demonstration arriving over UDP, drives the robot,
+    /// and obeys `rhythm ctl`.
+    Daemon(daemon::DaemonArgs),
+    /// Command a running daemon: mode, modulation, save, load, recognize, status, shutdown.
+    Ctl(ctl::CtlArgs),
+    /// The whole system in one command: the simulated arm, the daemon and a hand-like figure-8;
+    /// learn, replay, modulate, and report.
+    Demo(demo::DemoArgs),
 }
 
 impl Command {
@@ -33,6 +44,9 @@ impl Command {
             Command::Replay(a) => replay::run(a),
             Command::Sim(a) => sim::run(a),
             Command::Feed(a) => feed::run(a),
+            Command::Daemon(a) => daemon::run(a),
+            Command::Ctl(a) => ctl::run(a),
+            Command::Demo(a) => demo::run(a),
         }
     }
 }

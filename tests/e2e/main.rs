@@ -1,5 +1,6 @@
 //! End-to-end tests of the `rhythm` binary: real processes, real files, real sockets.
 
+mod daemon;
 mod feed_cli;
 mod learn_cli;
 mod sim_cli;

@@ -278,6 +278,13 @@ pub struct RobotConfig {
     pub timeout_ms: f64,
     /// Send the shaped velocities with the targets (velocity feed-forward).
     pub send_velocities: bool,
+    /// Fraction of each joint's velocity limit held in reserve: targets are shaped to
+    /// `(1 − margin) · velocity_max`, so that a target arriving a little early, which a joint
+    /// server measures from where its reference is on arrival, is still within the limit.
+    pub velocity_margin: f64,
+    /// Distance (rad) the targets keep from each joint's position limits, so that a servo's
+    /// overshoot does not reach the hard stop.
+    pub position_margin: f64,
 }
 
 impl Default for RobotConfig {
@@ -286,6 +293,8 @@ impl Default for RobotConfig {
             model: PathBuf::new(),
             timeout_ms: 100.0,
             send_velocities: true,
+            velocity_margin: 0.2,
+            position_margin: 0.01,
         }
     }
 }
@@ -540,6 +549,20 @@ impl DaemonConfig {
             return Err(invalid("control.timeout_ms", "must be > 0"));
         }
         positive("robot.timeout_ms", self.robot.timeout_ms)?;
+        let m = self.robot.velocity_margin;
+        if !(m.is_finite() && (0.0..0.5).contains(&m)) {
+            return Err(invalid(
+                "robot.velocity_margin",
+                format!("must be in [0, 0.5), got {m}"),
+            ));
+        }
+        let m = self.robot.position_margin;
+        if !(m.is_finite() && (0.0..=0.1).contains(&m)) {
+            return Err(invalid(
+                "robot.position_margin",
+                format!("must be in [0, 0.1] rad, got {m}"),
+            ));
+        }
         positive(
             "store.checkpoint_interval_s",
             self.store.checkpoint_interval_s,

@@ -52,6 +52,10 @@ pub struct Settings {
     pub checkpoint_ticks: u64,
     /// Send the shaped velocities as feed-forward.
     pub send_velocities: bool,
+    /// Fraction of each velocity limit the shaper keeps in reserve.
+    pub velocity_margin: f64,
+    /// Distance (rad) the shaper keeps from each position limit.
+    pub position_margin: f64,
 }
 
 impl Settings {
@@ -64,6 +68,8 @@ impl Settings {
             catch_up_max: config.timing.catch_up_max,
             checkpoint_ticks: ((config.store.checkpoint_interval_s / dt).round() as u64).max(1),
             send_velocities: config.robot.send_velocities,
+            velocity_margin: config.robot.velocity_margin,
+            position_margin: config.robot.position_margin,
         }
     }
 }
@@ -201,6 +207,10 @@ pub struct CoreStatus {
     pub locked: [bool; MAX_DOF],
     /// Learning error per DOF (RMS over ~1 s, normalised units).
     pub learning_error: [f64; MAX_DOF],
+    /// g per DOF: the replay's anchor in replay, the learning anchor otherwise.
+    pub g: [f64; MAX_DOF],
+    /// r per DOF, likewise.
+    pub r: [f64; MAX_DOF],
     /// Demonstration at the last learner tick.
     pub presence: Presence,
     /// Input age (ns), if any input yet.
@@ -276,6 +286,7 @@ pub struct Controller {
     y: [f64; MAX_DOF],
     ydot: [f64; MAX_DOF],
     base_r: [f64; MAX_DOF],
+    base_omega: [f64; MAX_DOF],
     loaded: bool,
     since_checkpoint: u64,
     sequence: u64,
@@ -328,7 +339,11 @@ impl Controller {
         };
         let loaded = mode == Mode::Replay;
         let mut this = Self {
-            shaper: TargetShaper::new(model, dt, &rest)?,
+            shaper: TargetShaper::new(
+                &derated(model, settings.velocity_margin, settings.position_margin),
+                dt,
+                &rest,
+            )?,
             settings,
             mode,
             inputs: Inputs::new(&config.input),
@@ -344,6 +359,7 @@ impl Controller {
             y: [0.0; MAX_DOF],
             ydot: [0.0; MAX_DOF],
             base_r: [1.0; MAX_DOF],
+            base_omega: [0.0; MAX_DOF],
             loaded,
             since_checkpoint: 0,
             sequence: 0,
@@ -359,9 +375,14 @@ impl Controller {
         Ok(this)
     }
 
+    /// The learned r of every DOF and Ω of every clock, at the start of a replay: what the
+    /// modulation's factors and ratios refer to.
     fn capture_base_r(&mut self) {
         for d in 0..self.n_dof {
             self.base_r[d] = self.learner.replay_modulation(d).1;
+        }
+        for c in 0..self.learner.n_clocks().min(MAX_DOF) {
+            self.base_omega[c] = self.learner.replay_omega(c);
         }
     }
 
@@ -375,6 +396,11 @@ impl Controller {
     /// The learner.
     pub fn learner(&self) -> &Learner {
         &self.learner
+    }
+
+    /// The loop's period (ns).
+    pub fn period_ns(&self) -> u64 {
+        self.settings.period_ns
     }
 
     /// The mode.
@@ -464,7 +490,9 @@ impl Controller {
         self.loaded || self.counters.learned_ticks > 0
     }
 
-    /// Applies a modulation of the replay (every clock's Ω, every DOF's r factor and g).
+    /// Applies a modulation of the replay: Ω of the movement (the first clock's; further clocks
+    /// keep their learned ratio to it), r as a factor of each DOF's learned amplitude, and g of
+    /// every DOF.
     pub fn modulate(&mut self, m: &Modulation) -> Outcome {
         if self.mode != Mode::Replay {
             return Outcome::rejected("modulation applies in replay: switch to replay first");
@@ -472,8 +500,13 @@ impl Controller {
         let learner = &mut self.learner;
         let mut result = Ok(());
         if let Some(omega) = m.omega {
+            let base = self.base_omega[0];
             for c in 0..learner.n_clocks() {
-                result = result.and(learner.set_omega(c, omega));
+                let ratio = match self.base_omega.get(c) {
+                    Some(&w) if base > 0.0 && c > 0 => w / base,
+                    _ => 1.0,
+                };
+                result = result.and(learner.set_omega(c, omega * ratio));
             }
         }
         for d in 0..self.n_dof {
@@ -705,6 +738,8 @@ impl Controller {
             omega: [0.0; MAX_DOF],
             locked: [false; MAX_DOF],
             learning_error: [0.0; MAX_DOF],
+            g: [0.0; MAX_DOF],
+            r: [0.0; MAX_DOF],
             presence: self.presence,
             input_age_ns: self.inputs.age(now),
             link: self.link,
@@ -721,8 +756,14 @@ impl Controller {
             s.omega[c] = learner.omega(c);
             s.locked[c] = learner.locked(c);
         }
+        let replaying = learner.mode() == LearnerMode::Replay;
         for d in 0..self.n_dof {
             s.learning_error[d] = learner.learning_error(d);
+            (s.g[d], s.r[d]) = if replaying {
+                learner.replay_modulation(d)
+            } else {
+                (learner.output(d).g, learner.output(d).r)
+            };
         }
         s
     }
@@ -761,6 +802,26 @@ impl Default for TickRecord {
             exec_ns: 0,
         }
     }
+}
+
+/// `model` with every velocity limit reduced by the fraction `margin` and every position range
+/// narrowed by `position_margin` at both ends: the limits the shaper plans with.
+pub fn derated(model: &RobotModel, margin: f64, position_margin: f64) -> RobotModel {
+    let mut spec = model.spec().clone();
+    let j = &mut spec.joints;
+    for joint in [
+        &mut j.shoulder_pitch,
+        &mut j.shoulder_roll,
+        &mut j.upper_arm_yaw,
+        &mut j.elbow,
+    ] {
+        joint.velocity_max *= 1.0 - margin;
+        if joint.position_max - joint.position_min > 4.0 * position_margin {
+            joint.position_min += position_margin;
+            joint.position_max -= position_margin;
+        }
+    }
+    RobotModel::new(spec).unwrap_or_else(|_| model.clone())
 }
 
 /// Checks that `learner` can run in a daemon of `n_dof` DOF at `period_ns`.

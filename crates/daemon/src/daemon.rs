@@ -350,6 +350,7 @@ impl Daemon {
             last_loop_ports: None,
             write_errors: RateLimit::new(Duration::from_secs(10)),
             handle_signals: options.handle_signals,
+            joint_state_addr: addrs.joint_state,
         };
         let io_thread = std::thread::Builder::new()
             .name("rhythm-io".into())
@@ -479,6 +480,7 @@ struct Supervisor {
     last_loop_ports: Option<(PortCounters, PortCounters)>,
     write_errors: RateLimit,
     handle_signals: bool,
+    joint_state_addr: SocketAddr,
 }
 
 async fn next_signal(signal: &mut Option<tokio::signal::unix::Signal>) {
@@ -510,7 +512,9 @@ impl Supervisor {
         };
         let mut buf = [0u8; MAX_DATAGRAM];
         let mut housekeeping = tokio::time::interval(Duration::from_millis(100));
-        let mut last_log = Instant::now();
+        // The first look at the counters (and at a robot that never answered) comes after 3 s.
+        let started = Instant::now();
+        let mut last_log = started.checked_sub(Duration::from_secs(7)).unwrap_or(started);
         loop {
             tokio::select! {
                 received = socket.recv_from(&mut buf) => {
@@ -731,6 +735,13 @@ impl Supervisor {
                         self.final_status = Some(text);
                     }
                     Waiting::Log => {
+                        if report.core.link == crate::controller::LinkState::Waiting {
+                            tracing::warn!(
+                                joint_state = %self.joint_state_addr,
+                                "no JointState from the robot yet, so no targets are sent: is the \
+                                 joint server sending its states here (rhythm sim --state-to)?"
+                            );
+                        }
                         let now = (report.input, report.robot);
                         if let Some((input, robot)) = self.last_loop_ports {
                             for (port, before, after) in

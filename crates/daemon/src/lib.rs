@@ -32,6 +32,11 @@
 //!   atomic checkpoints, `save`/`load`/`recognize` against the store, and the status JSON. A
 //!   bridge thread moves loop events into tokio. The recorder ([`record`]) is a plain thread.
 //!
+//! **Time.** The daemon's clock is CLOCK_MONOTONIC. A datagram's arrival time is the kernel's
+//! receive timestamp (SO_TIMESTAMPNS), so samples that waited in a socket buffer through a pause
+//! keep their true arrival; each input device's clock is mapped onto the daemon's by the
+//! fastest recent transit ([`input`]). Targets carry their tick's grid time.
+//!
 //! # Overrun policy (the only one)
 //!
 //! A wake-up that finds later deadlines already passed (a host pause of the VM, a slow tick) does
@@ -57,6 +62,10 @@
 //! * No target leaves the daemon beyond a joint's position or velocity limit: every target is
 //!   shaped ([`rhythm_robot::TargetShaper`]) and then checked ([`rhythm_robot::RobotModel::clamp_step`])
 //!   just before it is encoded; a change by that check is a bug, and is counted (`limit_clamps`).
+//!   The shaper plans with margins (`daemon.robot.velocity_margin`, 20 % of each velocity limit,
+//!   and `position_margin`, 0.01 rad from each position limit): a joint server judges a target
+//!   from where its own reference is when the target arrives, and the loop's send times jitter
+//!   by up to a few ms on a busy VM; a servo's overshoot must not reach a hard stop.
 //! * No target is sent before the first joint state: targets start from the measured posture.
 //! * Nothing learned is lost: the primitive is checkpointed atomically every second of learning,
 //!   on every mode switch and load, and on SIGINT/SIGTERM; `--resume` replays from it.

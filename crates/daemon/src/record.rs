@@ -169,6 +169,81 @@ pub fn record(
     Ok(written)
 }
 
+/// One tick read back from a recording (the fields the analyses use).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Recorded {
+    /// Wall-clock time of the tick (ns since the UNIX epoch).
+    pub time_ns: u64,
+    /// Mode word.
+    pub mode: String,
+    /// Ω per clock.
+    pub omega: Vec<f64>,
+    /// y per DOF.
+    pub y: Vec<f64>,
+    /// ỹ per DOF (NaN without a joint state).
+    pub measured: Vec<f64>,
+    /// The targets sent, if any.
+    pub targets: Option<Vec<f64>>,
+    /// Their velocities.
+    pub target_velocities: Vec<f64>,
+    /// Measured joint positions, if any.
+    pub joint_positions: Option<Vec<f64>>,
+    /// Deadlines skipped before the tick.
+    pub missed: u64,
+}
+
+fn floats(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .map(|a| a.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect())
+        .unwrap_or_default()
+}
+
+/// Reads a recording back, one [`Recorded`] per tick, in order.
+pub fn read(path: &Path) -> Result<Vec<Recorded>, RecordError> {
+    let bytes = std::fs::read(path).map_err(|source| RecordError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let mc = |source| RecordError::Mcap {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut ticks: Vec<Recorded> = Vec::new();
+    for message in mcap::MessageStream::new(&bytes).map_err(mc)? {
+        let message = message.map_err(mc)?;
+        let index = message.sequence as usize;
+        if ticks.len() <= index {
+            ticks.resize(index + 1, Recorded::default());
+        }
+        let tick = &mut ticks[index];
+        tick.time_ns = message.log_time;
+        let Ok(v) = serde_json::from_slice::<Value>(&message.data) else {
+            continue;
+        };
+        match message.channel.topic.as_str() {
+            "/rhythm/learner" => {
+                tick.mode = v["mode"].as_str().unwrap_or_default().to_owned();
+                tick.omega = floats(&v["omega"]);
+                tick.y = floats(&v["y"]);
+                tick.measured = floats(&v["measured"]);
+            }
+            "/rhythm/targets" => {
+                if v["sent"].as_bool() == Some(true) {
+                    tick.targets = Some(floats(&v["positions"]));
+                }
+                tick.target_velocities = floats(&v["velocities"]);
+            }
+            "/rhythm/joint_state" => {
+                let q = floats(&v["positions"]);
+                tick.joint_positions = (!q.is_empty()).then_some(q);
+            }
+            "/rhythm/loop" => tick.missed = v["missed"].as_u64().unwrap_or(0),
+            _ => {}
+        }
+    }
+    Ok(ticks)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -211,5 +286,11 @@ mod tests {
         }
         assert_eq!(count, 15);
         assert_eq!(last_y, Some(2.0));
+        let ticks = read(&path).unwrap();
+        assert_eq!(ticks.len(), 3);
+        assert_eq!(ticks[2].y[0], 2.0);
+        assert_eq!(ticks[1].targets.as_deref(), Some(&[0.25; 8][..]));
+        assert_eq!(ticks[0].time_ns, 1_000 + 5_000);
+        assert!(ticks[0].measured[0].is_nan() && ticks[0].joint_positions.is_none());
     }
 }

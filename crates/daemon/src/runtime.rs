@@ -197,8 +197,8 @@ impl LoopShell {
     /// A shell from its parts; sockets must be non-blocking.
     pub fn new(parts: ShellParts) -> Self {
         Self {
+            stats: LoopStats::new(parts.controller.period_ns()),
             controller: parts.controller,
-            stats: LoopStats::default(),
             input: parts.input,
             robot: parts.robot,
             robot_addr: parts.robot_addr,

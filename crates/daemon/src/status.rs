@@ -49,7 +49,15 @@ impl PortCounters {
 
     /// Datagrams refused for any reason.
     pub fn refused(&self) -> u64 {
-        self.framing + self.version + self.auth + self.value + self.foreign + self.replayed
+        [
+            self.version,
+            self.auth,
+            self.value,
+            self.foreign,
+            self.replayed,
+        ]
+        .into_iter()
+        .fold(self.framing, u64::saturating_add)
     }
 
     /// The counters in the order of [`PORT_FIELDS`].
@@ -73,8 +81,10 @@ pub struct LoopStats {
     pub overruns: u64,
     /// Deadlines skipped.
     pub missed: u64,
-    /// Time between wake-ups (ns).
-    pub period: Histogram,
+    /// The nominal period (ns).
+    pub nominal_ns: u64,
+    /// |time between wake-ups − the nominal period| (ns).
+    pub period_error: Histogram,
     /// Wake-up after the deadline (ns).
     pub lateness: Histogram,
     /// Wall time of a tick's work (ns).
@@ -84,6 +94,14 @@ pub struct LoopStats {
 }
 
 impl LoopStats {
+    /// Empty statistics of a loop with period `nominal_ns`.
+    pub fn new(nominal_ns: u64) -> Self {
+        Self {
+            nominal_ns,
+            ..Self::default()
+        }
+    }
+
     /// Records a wake-up; never allocates.
     pub fn wake(&mut self, wake: &crate::schedule::Wake) {
         self.ticks += 1;
@@ -92,7 +110,8 @@ impl LoopStats {
             self.missed += wake.missed;
         }
         if wake.period > 0 {
-            self.period.record(wake.period);
+            self.period_error
+                .record(wake.period.abs_diff(self.nominal_ns));
         }
         self.lateness.record(wake.lateness);
     }
@@ -109,7 +128,7 @@ impl LoopStats {
             ticks: self.ticks,
             overruns: self.overruns,
             missed: self.missed,
-            period: self.period.percentiles(),
+            period_error: self.period_error.percentiles(),
             lateness: self.lateness.percentiles(),
             exec: self.exec.percentiles(),
             exec_cpu: self.exec_cpu.percentiles(),
@@ -126,8 +145,8 @@ pub struct LoopSummary {
     pub overruns: u64,
     /// Missed ticks.
     pub missed: u64,
-    /// Period (ns).
-    pub period: Percentiles,
+    /// |Period − nominal| (ns).
+    pub period_error: Percentiles,
     /// Lateness (ns).
     pub lateness: Percentiles,
     /// Execution wall time (ns).
@@ -165,7 +184,7 @@ fn round(x: f64, digits: i32) -> Value {
 
 /// p50, p90, p99, p99.9 and max in whole µs.
 fn us(p: &Percentiles) -> Value {
-    let f = |ns: u64| (ns + 500) / 1000;
+    let f = |ns: u64| ns.saturating_add(500) / 1000;
     json!([f(p.p50), f(p.p90), f(p.p99), f(p.p999), f(p.max)])
 }
 
@@ -181,6 +200,8 @@ impl LoopReport {
             "omega": c.omega[..c.n_clocks].iter().map(|&w| round(w, 4)).collect::<Vec<_>>(),
             "locked": &c.locked[..c.n_clocks],
             "learning_error": c.learning_error[..c.n_dof].iter().map(|&e| round(e, 4)).collect::<Vec<_>>(),
+            "g": c.g[..c.n_dof].iter().map(|&g| round(g, 3)).collect::<Vec<_>>(),
+            "r": c.r[..c.n_dof].iter().map(|&r| round(r, 3)).collect::<Vec<_>>(),
             "demo": c.presence.as_str(),
             "input_age_ms": ms(c.input_age_ns),
             "robot": {
@@ -190,8 +211,7 @@ impl LoopReport {
             "loop": {
                 "ticks": self.timing.ticks, "overruns": self.timing.overruns,
                 "missed": self.timing.missed, "fifo": self.fifo,
-                "uptime_s": round(self.uptime_ns as f64 / 1e9, 1),
-                "period_us": us(&self.timing.period), "late_us": us(&self.timing.lateness),
+                "period_err_us": us(&self.timing.period_error), "late_us": us(&self.timing.lateness),
                 "exec_us": us(&self.timing.exec), "cpu_us": us(&self.timing.exec_cpu),
             },
             "learner": {
@@ -201,7 +221,7 @@ impl LoopReport {
             },
             "targets": {
                 "sent": counters.targets, "limit_clamps": counters.limit_clamps,
-                "ik_unconverged": counters.ik_unconverged, "resyncs": counters.resyncs,
+                "ik_failed": counters.ik_unconverged, "resyncs": counters.resyncs,
             },
             "tracking": {
                 "joint_mrad": [round(c.tracking_joint_urad.p50 as f64 / 1e3, 2), round(c.tracking_joint_urad.p99 as f64 / 1e3, 2), round(c.tracking_joint_urad.max as f64 / 1e3, 2)],
@@ -218,8 +238,27 @@ impl LoopReport {
             "record": {"ticks": self.record_sent, "dropped": self.record_dropped},
             "checkpoints": checkpoints,
         });
-        value.to_string()
+        fit(value)
     }
+}
+
+/// The JSON text of `value`, within one reply text: if it is too long, the least essential
+/// sections are left out, in this order, and `"truncated": true` says so.
+fn fit(mut value: Value) -> String {
+    let mut text = value.to_string();
+    for section in [
+        "input", "tracking", "learner", "targets", "record", "robot", "ports",
+    ] {
+        if text.len() <= rhythm_wire::TEXT_CAPACITY {
+            break;
+        }
+        if let Some(object) = value.as_object_mut() {
+            object.remove(section);
+            object.insert("truncated".to_owned(), Value::Bool(true));
+        }
+        text = value.to_string();
+    }
+    text
 }
 
 #[cfg(test)]
@@ -229,11 +268,7 @@ mod tests {
     use crate::controller::{Counters, LinkState};
     use crate::input::{InputCounters, Presence};
 
-    #[test]
-    fn the_largest_status_fits_one_reply() {
-        // Ten-digit counters (three years at 100 Hz) and durations of a second.
-        let big = 9_999_999_999u64;
-        let second = 999_999_999u64;
+    fn report(big: u64, second: u64, bits: u32) -> LoopReport {
         let pct = Percentiles {
             count: big,
             p50: second,
@@ -249,12 +284,14 @@ mod tests {
             omega: [123.4567; MAX_DOF],
             locked: [false; MAX_DOF],
             learning_error: [0.123_456; MAX_DOF],
+            g: [-0.123_456; MAX_DOF],
+            r: [1.123_456; MAX_DOF],
             presence: Presence::Interpolated,
             input_age_ns: Some(big),
             link: LinkState::Waiting,
             joint_state_age_ns: Some(big),
-            robot_status: u32::MAX,
-            robot_faults: u32::MAX,
+            robot_status: bits,
+            robot_faults: bits,
             learned: true,
             counters: Counters {
                 learner_ticks: big,
@@ -302,13 +339,13 @@ mod tests {
             sent: big,
             send_errors: big,
         };
-        let report = LoopReport {
+        LoopReport {
             core,
             timing: LoopSummary {
                 ticks: big,
                 overruns: big,
                 missed: big,
-                period: pct,
+                period_error: pct,
                 lateness: pct,
                 exec: pct,
                 exec_cpu: pct,
@@ -319,8 +356,15 @@ mod tests {
             record_dropped: big,
             fifo: true,
             uptime_ns: big,
-        };
-        let text = report.to_json(&port, big);
+        }
+    }
+
+    #[test]
+    fn the_largest_status_fits_one_reply() {
+        // Eight DOF, nine-digit counters (115 days at 100 Hz), durations of a second, every
+        // defined status and fault bit.
+        let big = 999_999_999u64;
+        let text = report(big, 999_999_999, 63).to_json(&PortCounters::default(), big);
         assert!(
             text.len() <= rhythm_wire::TEXT_CAPACITY,
             "{} bytes: {text}",
@@ -329,5 +373,19 @@ mod tests {
         let v: Value = serde_json::from_str(&text).unwrap();
         assert_eq!(v["mode"], "replay");
         assert_eq!(v["omega"].as_array().unwrap().len(), MAX_DOF);
+        assert!(v.get("truncated").is_none() && v["input"]["late"] == big);
+        // Absurd figures still fit: the details give way to the essentials.
+        let text = report(u64::MAX, u64::MAX, u32::MAX).to_json(&PortCounters::default(), u64::MAX);
+        assert!(
+            text.len() <= rhythm_wire::TEXT_CAPACITY,
+            "{} bytes: {text}",
+            text.len()
+        );
+        let v: Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(
+            (v["truncated"].as_bool(), v["mode"].as_str()),
+            (Some(true), Some("replay"))
+        );
+        assert!(v["loop"]["exec_us"].is_array());
     }
 }

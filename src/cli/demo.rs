@@ -1,0 +1,547 @@
+//! `rhythm demo`: the whole system in one command. It starts the simulated HOAP-2 arms and the
+//! daemon in this process (threads, real UDP on loopback between them), feeds a hand-like,
+//! mouse-like figure-8 (2 DOF, task space → the right arm's hand), waits until the learner has
+//! locked, switches to replay, modulates Ω ×2, r ×1.5 and g in turn through the control port
+//! like `rhythm ctl`, and prints what happened — Ω learned against the true one, the lock time,
+//! what the arm did in each phase (measured from the recording), the tracking error, the loop's
+//! timing — and where the recording is.
+
+use super::ConfigArgs;
+use super::daemon::init_logging;
+use anyhow::{Context, Result, anyhow, bail};
+use rhythm_daemon::config::{ArmName, DofSource, LogConfig, Space};
+use rhythm_daemon::daemon::{DaemonHandle, Summary};
+use rhythm_daemon::{Daemon, Options, client};
+use rhythm_feed::clock::SystemClock;
+use rhythm_feed::outlet::Outlet;
+use rhythm_feed::queue::Overflow;
+use rhythm_feed::sender::{Feeder, SendConfig};
+use rhythm_feed::synth::{HandMotion, HandParams, Shape, Synth};
+use rhythm_robot::{Arm, RobotModel};
+use rhythm_sim::{Runtime, SimConfig};
+use rhythm_wire::{Command, ControlKey, Mode, Modulation, Name, ReplyCode};
+use serde_json::{Value, json};
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+/// Arguments of `rhythm demo`.
+#[derive(Debug, clap::Args)]
+pub struct DemoArgs {
+    /// Directory for the recording, the store (the learned primitive, the checkpoint) and
+    /// report.json.
+    #[arg(long, default_value = "out/demo", value_name = "DIR")]
+    pub out: PathBuf,
+    /// Seed of the figure-8's jitter and noise.
+    #[arg(long, default_value_t = 7)]
+    pub seed: u64,
+    /// Longest wait for the learner to lock, s.
+    #[arg(long = "lock-timeout", default_value_t = 30.0, value_name = "S")]
+    pub lock_timeout: f64,
+    /// Seconds of each phase after learning: replay, Ω ×2, r ×1.5, g.
+    #[arg(long = "phase", default_value_t = 5.0, value_name = "S")]
+    pub phase_seconds: f64,
+    #[command(flatten)]
+    pub config: ConfigArgs,
+}
+
+/// The feeder's pixel ranges that map onto the workspace: the figure-8 is 150 px ± 10 % wide
+/// about (0, 0), y grows downwards as on a screen.
+const X_RANGE: (f64, f64) = (-200.0, 200.0);
+const Y_RANGE: (f64, f64) = (100.0, -100.0);
+/// The learner counts as settled when every clock has stayed locked for [`STEADY_S`], after at
+/// least [`MIN_LEARN_S`] of learning. (Ω itself wanders with the demonstration's tempo.)
+const STEADY_S: f64 = 3.0;
+const MIN_LEARN_S: f64 = 5.0;
+
+fn wall_ns() -> u64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64)
+}
+
+/// Everything the demo started, stopped in order however the demo ends.
+struct Rig {
+    daemon: Option<DaemonHandle>,
+    sim_stop: Arc<AtomicBool>,
+    sim: Option<JoinHandle<Result<rhythm_sim::Report, rhythm_sim::RuntimeError>>>,
+    feed_stop: Arc<AtomicBool>,
+    feed: Option<JoinHandle<Result<u64>>>,
+}
+
+impl Rig {
+    fn stop(&mut self) -> (Option<Summary>, Option<Value>) {
+        self.feed_stop.store(true, Ordering::SeqCst);
+        if let Some(f) = self.feed.take() {
+            let _ = f.join();
+        }
+        let summary = self.daemon.take().and_then(|d| {
+            d.shutdown();
+            d.join().ok()
+        });
+        self.sim_stop.store(true, Ordering::SeqCst);
+        let report = self
+            .sim
+            .take()
+            .and_then(|s| s.join().ok())
+            .and_then(|r| r.ok())
+            .and_then(|r| serde_json::to_value(&r).ok());
+        (summary, report)
+    }
+}
+
+impl Drop for Rig {
+    fn drop(&mut self) {
+        self.stop();
+    }
+}
+
+struct Control {
+    to: SocketAddr,
+    key: Option<ControlKey>,
+}
+
+impl Control {
+    fn send(&self, command: Command) -> Result<String> {
+        let reply = client::request(self.to, self.key.as_ref(), command, Duration::from_secs(2))?;
+        if reply.code != ReplyCode::Ok {
+            bail!(
+                "the daemon refused {command:?}: {:?} {}",
+                reply.code,
+                reply.text.as_str()
+            );
+        }
+        Ok(reply.text.as_str().to_owned())
+    }
+
+    fn status(&self) -> Result<Value> {
+        let text = self.send(Command::Status)?;
+        serde_json::from_str(&text).context("status is not JSON")
+    }
+}
+
+fn floats(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .map(|a| a.iter().filter_map(Value::as_f64).collect())
+        .unwrap_or_default()
+}
+
+/// One phase of the replay: what was commanded, and when (wall clock, ns).
+struct Phase {
+    name: &'static str,
+    command: String,
+    from_ns: u64,
+    to_ns: u64,
+}
+
+/// What the arm did in a phase, from the recorded ỹ (the measured hand in DOF units).
+#[derive(Debug, Clone, Copy)]
+struct Motion {
+    frequency_hz: f64,
+    half_width_mm: f64,
+    centre_mm: (f64, f64),
+}
+
+fn measure(
+    ticks: &[rhythm_daemon::record::Recorded],
+    phase: &Phase,
+    scale_mm: (f64, f64),
+) -> Option<Motion> {
+    // The first 1.5 s of a phase are the transition.
+    let from = phase.from_ns + 1_500_000_000;
+    let points: Vec<(f64, f64, f64)> = ticks
+        .iter()
+        .filter(|t| t.time_ns >= from && t.time_ns < phase.to_ns)
+        .filter_map(|t| match t.measured.as_slice() {
+            [u, v, ..] if u.is_finite() && v.is_finite() => Some((t.time_ns as f64 * 1e-9, *u, *v)),
+            _ => None,
+        })
+        .collect();
+    if points.len() < 50 {
+        return None;
+    }
+    let n = points.len() as f64;
+    let mean_u = points.iter().map(|p| p.1).sum::<f64>() / n;
+    let mean_v = points.iter().map(|p| p.2).sum::<f64>() / n;
+    let mut us: Vec<f64> = points.iter().map(|p| p.1).collect();
+    us.sort_by(f64::total_cmp);
+    let pick = |q: f64| us[((q * (us.len() - 1) as f64).round() as usize).min(us.len() - 1)];
+    let half = 0.5 * (pick(0.98) - pick(0.02));
+    // Upward crossings of the mean with hysteresis, timed by linear interpolation.
+    let band = 0.2 * half;
+    let mut armed = false;
+    let mut crossings = Vec::new();
+    for w in points.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        if b.1 < mean_u - band {
+            armed = true;
+        }
+        if armed && a.1 < mean_u && b.1 >= mean_u {
+            let s = (mean_u - a.1) / (b.1 - a.1);
+            crossings.push(a.0 + s * (b.0 - a.0));
+            armed = false;
+        }
+    }
+    let frequency_hz = match crossings.as_slice() {
+        [first, .., last] if crossings.len() >= 2 => (crossings.len() - 1) as f64 / (last - first),
+        _ => return None,
+    };
+    Some(Motion {
+        frequency_hz,
+        half_width_mm: half * scale_mm.0,
+        centre_mm: (mean_u * scale_mm.0, mean_v * scale_mm.1),
+    })
+}
+
+/// Runs the demo and prints its report.
+pub fn run(args: DemoArgs) -> Result<()> {
+    if !(args.phase_seconds.is_finite() && (2.0..=60.0).contains(&args.phase_seconds)) {
+        bail!("--phase must be 2 to 60 s, got {}", args.phase_seconds);
+    }
+    let mut config = args.config.load()?;
+    // Quiet unless asked (RUST_LOG): the report is the output.
+    let quiet = LogConfig {
+        level: "warn".to_owned(),
+        ..config.daemon.log.clone()
+    };
+    init_logging(&quiet)?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("{}: cannot create", args.out.display()))?;
+    let recording = args.out.join("demo.mcap");
+    let loopback = SocketAddr::from(([127, 0, 0, 1], 0));
+    let d = &mut config.daemon;
+    d.net.input = loopback;
+    d.net.control = loopback;
+    d.net.joint_state = loopback;
+    d.store.dir = args.out.join("store");
+    d.input.dofs = vec![
+        DofSource {
+            name: "x".to_owned(),
+            device: 1,
+            channel: 0,
+            min: X_RANGE.0,
+            max: X_RANGE.1,
+        },
+        DofSource {
+            name: "y".to_owned(),
+            device: 1,
+            channel: 1,
+            min: Y_RANGE.0,
+            max: Y_RANGE.1,
+        },
+    ];
+    d.mapping.space = Space::Task;
+    d.mapping.arm = ArmName::Right;
+    let key = if d.control.key_file.as_os_str().is_empty() {
+        None
+    } else {
+        Some(rhythm_daemon::control::read_key(&d.control.key_file).map_err(|e| anyhow!(e))?)
+    };
+    let model = if d.robot.model.as_os_str().is_empty() {
+        RobotModel::hoap2()
+    } else {
+        let text = std::fs::read_to_string(&d.robot.model)
+            .with_context(|| format!("{}: cannot read", d.robot.model.display()))?;
+        RobotModel::from_toml_str(&text)?
+    };
+
+    let options = Options {
+        resume: false,
+        record: Some(recording.clone()),
+        handle_signals: true,
+    };
+    let mut daemon = Daemon::bind(&config.daemon, &config.learner, options)?;
+    let addrs = daemon.addrs();
+    let mut sim_config = SimConfig::default();
+    sim_config.network.listen = loopback;
+    sim_config.network.peer = SocketAddr::from(([127, 0, 0, 1], 0));
+    sim_config.network.state_to = addrs.joint_state.to_string();
+    let sim = Runtime::bind(&model, &sim_config)?;
+    let sim_addr = sim.local_addr()?;
+    daemon.set_robot(sim_addr);
+    let mut rig = Rig {
+        daemon: None,
+        sim_stop: Arc::new(AtomicBool::new(false)),
+        sim: None,
+        feed_stop: Arc::new(AtomicBool::new(false)),
+        feed: None,
+    };
+    rig.sim = Some(sim.spawn(rig.sim_stop.clone())?);
+    rig.daemon = Some(daemon.spawn()?);
+    let control = Control {
+        to: addrs.control,
+        key,
+    };
+
+    // The demonstration: a hand-like figure-8 at 1 Hz ± 5 %, 150 px ± 10 %, 0.5 px of noise.
+    let params = HandParams::default();
+    let motion = HandMotion::new(Shape::Figure8, params, args.seed)?;
+    let synth = Synth::Hand(motion.clone());
+    let stop = rig.feed_stop.clone();
+    let input = addrs.input;
+    let fed_at = Instant::now();
+    rig.feed = Some(std::thread::spawn(move || -> Result<u64> {
+        let (queue, feeder) = Feeder::start(&SendConfig::new(input, Overflow::DropOldest))?;
+        {
+            let mut out = Outlet::new(1, &queue, feeder.counters(), &stop);
+            rhythm_feed::synth_feed::run_synth(&synth, 100.0, None, &mut out, &SystemClock::new())?;
+        }
+        drop(queue);
+        Ok(feeder.finish().sent)
+    }));
+    println!(
+        "rhythm demo: simulated HOAP-2 (joint server {sim_addr}), daemon (input {}, control {}), \
+         a hand-like figure-8 fed at 100 Hz: {} Hz ± {:.0} %, {} px ± {:.0} %, mouse-like, \
+         2 DOF in task space → the right hand",
+        addrs.input,
+        addrs.control,
+        params.frequency,
+        100.0 * params.frequency_jitter,
+        params.amplitude,
+        100.0 * params.amplitude_jitter
+    );
+
+    // Learn until locked: every clock locked, and staying so.
+    let mut first_lock: Option<f64> = None;
+    let mut locked_since: Option<f64> = None;
+    let settled = loop {
+        std::thread::sleep(Duration::from_millis(250));
+        let t = fed_at.elapsed().as_secs_f64();
+        let s = control.status()?;
+        let locked = s["locked"]
+            .as_array()
+            .is_some_and(|a| !a.is_empty() && a.iter().all(|l| l.as_bool() == Some(true)));
+        if locked {
+            first_lock.get_or_insert(t);
+            locked_since.get_or_insert(t);
+        } else {
+            locked_since = None;
+        }
+        if locked_since.is_some_and(|since| t - since >= STEADY_S) && t >= MIN_LEARN_S {
+            break Some(t);
+        }
+        if t > args.lock_timeout {
+            break None;
+        }
+    };
+    let learned = control.status()?;
+    let switch_feed_s = fed_at.elapsed().as_secs_f64();
+    let omega_learned = floats(&learned["omega"]);
+    let g_learned = floats(&learned["g"]);
+    let error_learned = floats(&learned["learning_error"]);
+    control.send(Command::SetMode(Mode::Replay))?;
+    let omega0 = omega_learned[0];
+    let g0 = g_learned.iter().sum::<f64>() / g_learned.len().max(1) as f64;
+    let g_shift = 0.3;
+
+    let mut phases: Vec<Phase> = Vec::new();
+    let plan: [(&'static str, Option<Modulation>, String); 4] = [
+        ("replay", None, "mode replay".to_owned()),
+        (
+            "Ω ×2",
+            Some(Modulation {
+                omega: Some(2.0 * omega0),
+                ..Modulation::default()
+            }),
+            format!("set omega={:.3}", 2.0 * omega0),
+        ),
+        (
+            "r ×1.5",
+            Some(Modulation {
+                omega: Some(omega0),
+                r: Some(1.5),
+                g: None,
+            }),
+            format!("set omega={omega0:.3} r=1.5"),
+        ),
+        (
+            "g +0.3",
+            Some(Modulation {
+                omega: None,
+                r: Some(1.0),
+                g: Some(g0 + g_shift),
+            }),
+            format!("set r=1 g={:.3}", g0 + g_shift),
+        ),
+    ];
+    for (name, modulation, command) in plan {
+        if let Some(m) = modulation {
+            control.send(Command::Modulate(m))?;
+        }
+        let from_ns = wall_ns();
+        std::thread::sleep(Duration::from_secs_f64(args.phase_seconds));
+        phases.push(Phase {
+            name,
+            command,
+            from_ns,
+            to_ns: wall_ns(),
+        });
+    }
+    control.send(Command::Save(
+        Name::new("figure8").map_err(|e| anyhow!("{e}"))?,
+    ))?;
+    let last = control.status()?;
+    let (summary, sim_report) = rig.stop();
+    let summary = summary.ok_or_else(|| anyhow!("the daemon did not stop cleanly"))?;
+
+    // What the arm did, from the recording.
+    let ticks = rhythm_daemon::record::read(&recording)?;
+    let plane = model.arm(Arm::Right).workspace();
+    let scale_mm = (500.0 * plane.width(), 500.0 * plane.height());
+    let motions: Vec<Option<Motion>> = phases
+        .iter()
+        .map(|p| measure(&ticks, p, scale_mm))
+        .collect();
+
+    let true_omega = std::f64::consts::TAU * params.frequency;
+    // The demonstration's mean Ω over the last 2 s before the switch (its tempo wanders by ± 5 %
+    // over 4 to 20 cycles, and the learner follows it).
+    let now_omega = (motion.phase(switch_feed_s) - motion.phase(switch_feed_s - 2.0)) / 2.0;
+    println!();
+    match (first_lock, settled) {
+        (Some(l), Some(s)) => println!(
+            "learning: locked {l:.1} s after the first sample; settled at {s:.1} s (every clock \
+             locked for {STEADY_S:.0} s)"
+        ),
+        (Some(l), None) => println!(
+            "learning: locked {l:.1} s after the first sample, but not settled within {:.0} s; \
+             replaying what was learned",
+            args.lock_timeout
+        ),
+        (None, _) => println!(
+            "learning: not locked within {:.0} s; replaying what was learned",
+            args.lock_timeout
+        ),
+    }
+    println!(
+        "Ω learned: {:.4} rad/s ({:.4} Hz); the demonstration's: {:.4} rad/s nominal ({} Hz), \
+         {:.4} rad/s over the 2 s before the switch: {:+.2} % off",
+        omega0,
+        omega0 / std::f64::consts::TAU,
+        true_omega,
+        params.frequency,
+        now_omega,
+        100.0 * (omega0 / now_omega - 1.0)
+    );
+    for (c, w) in omega_learned.iter().enumerate().skip(1) {
+        println!(
+            "  clock {c}: {w:.4} rad/s = {:.3} × clock 0 (the figure-8's y moves at 2f)",
+            w / omega0
+        );
+    }
+    println!(
+        "learning error (RMS over 1 s, normalised units): {}",
+        error_learned
+            .iter()
+            .map(|e| format!("{e:.4}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    println!(
+        "\nthe arm, measured (the simulated joints through forward kinematics), 1.5 s after each switch:"
+    );
+    println!(
+        "  {:<8} {:<24} {:>12} {:>14} {:>22}",
+        "phase", "command", "x frequency", "x half-width", "centre (y, z)"
+    );
+    for (p, m) in phases.iter().zip(&motions) {
+        match m {
+            Some(m) => println!(
+                "  {:<8} {:<24} {:>9.3} Hz {:>11.1} mm {:>9.1}, {:>5.1} mm",
+                p.name, p.command, m.frequency_hz, m.half_width_mm, m.centre_mm.0, m.centre_mm.1
+            ),
+            None => println!("  {:<8} {:<24} (too little data)", p.name, p.command),
+        }
+    }
+    if let (Some(Some(base)), Some(Some(fast)), Some(Some(wide)), Some(Some(moved))) = (
+        motions.first(),
+        motions.get(1),
+        motions.get(2),
+        motions.get(3),
+    ) {
+        println!(
+            "  → frequency ×{:.3} (asked ×2), half-width ×{:.3} (asked ×1.5), centre moved by \
+             ({:+.1}, {:+.1}) mm (asked {:+.1}, {:+.1})",
+            fast.frequency_hz / base.frequency_hz,
+            wide.half_width_mm / base.half_width_mm,
+            moved.centre_mm.0 - base.centre_mm.0,
+            moved.centre_mm.1 - base.centre_mm.1,
+            g_shift * scale_mm.0,
+            g_shift * scale_mm.1
+        );
+    }
+    let tracking = &last["tracking"];
+    let pcts = |v: &Value| floats(v);
+    let hand = pcts(&tracking["hand_mm"]);
+    let joint = pcts(&tracking["joint_mrad"]);
+    if hand.len() == 3 && joint.len() == 3 {
+        println!(
+            "\ntracking error (measured against the applied target, over the run): hand p50 {:.2} mm, \
+             p99 {:.2} mm, max {:.2} mm; joints p50 {:.1} mrad, p99 {:.1} mrad, max {:.1} mrad",
+            hand[0], hand[1], hand[2], joint[0], joint[1], joint[2]
+        );
+    }
+    let l = &last["loop"];
+    let us = |v: &Value| {
+        let p = floats(v);
+        if p.len() == 5 {
+            format!(
+                "p50 {} µs, p99 {} µs, p99.9 {} µs, max {} µs",
+                p[0], p[2], p[3], p[4]
+            )
+        } else {
+            "n/a".to_owned()
+        }
+    };
+    println!(
+        "the 100 Hz loop ({}, {} ticks): wake-up lateness {}; period error {}; execution {}; \
+         overruns {}, missed ticks {}",
+        if l["fifo"].as_bool() == Some(true) {
+            "SCHED_FIFO"
+        } else {
+            "normal scheduling"
+        },
+        l["ticks"],
+        us(&l["late_us"]),
+        us(&l["period_err_us"]),
+        us(&l["exec_us"]),
+        l["overruns"],
+        l["missed"]
+    );
+    if let Some(r) = &sim_report {
+        let t = &r["targets"];
+        println!(
+            "the joint server: {} targets received, {} clamped at a limit, command success rate {}",
+            t["received"],
+            t["clamped_position"].as_u64().unwrap_or(0)
+                + t["clamped_velocity"].as_u64().unwrap_or(0),
+            r["success_rate"]
+        );
+    }
+    let report_path = args.out.join("report.json");
+    let report = json!({
+        "lock_s": first_lock, "settled_s": settled,
+        "omega_learned": omega_learned, "omega_true": now_omega, "omega_nominal": true_omega,
+        "learning_error": error_learned,
+        "phases": phases.iter().zip(&motions).map(|(p, m)| json!({
+            "name": p.name, "command": p.command,
+            "frequency_hz": m.map(|m| m.frequency_hz), "half_width_mm": m.map(|m| m.half_width_mm),
+            "centre_mm": m.map(|m| [m.centre_mm.0, m.centre_mm.1]),
+        })).collect::<Vec<_>>(),
+        "status": last, "simulator": sim_report, "checkpoints": summary.checkpoints,
+    });
+    rhythm_io::AtomicFile::write(&report_path, format!("{report:#}\n").as_bytes())?;
+    match &summary.recorded {
+        Some((path, n)) => println!(
+            "\nrecording: {} ({n} ticks; open it in Foxglove); primitive: {}; report: {}",
+            path.display(),
+            config.daemon.store.dir.join("figure8.json").display(),
+            report_path.display()
+        ),
+        None => println!("\nreport: {}", report_path.display()),
+    }
+    Ok(())
+}

@@ -86,8 +86,13 @@ pub fn run(args: LearnArgs) -> Result<()> {
     for (d, name) in names.iter().enumerate() {
         let omega = learner.omega(learner.clock_of(d));
         let (sum, count) = tail[d];
+        // On a shared clock, the DOF's own frequency as a ratio of the clock's fundamental.
+        let ratio = match learner.ratio(d) {
+            Some(k) if learner.n_clocks() < names.len() => format!(" (this DOF at {k:.3} × Ω)"),
+            _ => String::new(),
+        };
         println!(
-            "  {name}: Ω = {omega:.4} rad/s ({:.4} Hz), locked: {}, learning error RMS over the last {:.1} s: {:.4}",
+            "  {name}: Ω = {omega:.4} rad/s ({:.4} Hz){ratio}, locked: {}, learning error RMS over the last {:.1} s: {:.4}",
             omega / std::f64::consts::TAU,
             if learner.locked(learner.clock_of(d)) {
                 "yes"

@@ -41,7 +41,8 @@ fn learn_writes_a_trace_and_a_primitive_that_replay_continues() {
     let header = trace.lines().next().unwrap();
     assert_eq!(
         header,
-        "t,omega,phase,locked,x_demo,x_y,y_demo,y_y,x_omega,x_phase,y_omega,y_phase"
+        // One common clock for both DOF (the default), so one Ω and Φ column.
+        "t,omega,phase,locked,x_demo,x_y,y_demo,y_y"
     );
     // One row per tick: 15 s at 0.01 s.
     assert_eq!(trace.lines().count() - 1, 1500);
@@ -212,4 +213,94 @@ fn the_bundled_example_learns() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+}
+
+/// A 2-DOF demonstration CSV, 20 s at 100 Hz, of `f(t) = [x, y]`.
+fn demo_csv(f: impl Fn(f64) -> [f64; 2]) -> String {
+    let mut s = String::from("t,x,y\n");
+    for k in 0..2000 {
+        let t = k as f64 * 0.01;
+        let [x, y] = f(t);
+        s.push_str(&format!("{t},{x},{y}\n"));
+    }
+    s
+}
+
+#[test]
+fn recognize_ranks_the_same_shape_first_whatever_its_phase_baseline_and_speed() {
+    use std::f64::consts::TAU;
+    let dir = tempfile::tempdir().unwrap();
+    let lib = dir.path().join("library");
+    fs::create_dir(&lib).unwrap();
+    let shapes: [(&str, Box<dyn Fn(f64) -> [f64; 2]>); 4] = [
+        ("circle", Box::new(|t| [(TAU * t).sin(), (TAU * t).cos()])),
+        (
+            "figure8",
+            Box::new(|t| [(TAU * t).sin(), 0.5 * (2.0 * TAU * t).sin()]),
+        ),
+        (
+            "line",
+            Box::new(|t| [(TAU * t).sin(), 0.5 * (TAU * t).sin()]),
+        ),
+        // The query: a circle at 0.7 Hz, started at another phase, 30 units off to the side.
+        (
+            "query",
+            Box::new(|t| {
+                [
+                    30.0 + (0.7 * TAU * t + 2.0).sin(),
+                    (0.7 * TAU * t + 2.0).cos(),
+                ]
+            }),
+        ),
+    ];
+    for (name, f) in &shapes {
+        fs::write(dir.path().join(format!("{name}.csv")), demo_csv(f)).unwrap();
+        let target = if *name == "query" {
+            dir.path().join("query.json")
+        } else {
+            lib.join(format!("{name}.json"))
+        };
+        let csv = format!("{name}.csv");
+        let trace = format!("{name}_trace.csv");
+        let args = [
+            "learn",
+            &csv,
+            "--primitive",
+            target.to_str().unwrap(),
+            "--trace",
+            &trace,
+        ];
+        let out = rhythm(dir.path(), &args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    // Something in the library that is not a primitive is named on stderr and skipped.
+    fs::write(lib.join("notes.json"), "{\"hello\": 1}").unwrap();
+    let out = rhythm(
+        dir.path(),
+        &["recognize", "query.json", "library", "--json"],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("notes.json"), "{stderr}");
+    let ranked: Vec<serde_json::Value> = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(ranked.len(), 3, "{ranked:?}");
+    assert_eq!(ranked[0]["name"], "circle", "{ranked:?}");
+    let best = ranked[0]["similarity"].as_f64().unwrap();
+    let second = ranked[1]["similarity"].as_f64().unwrap();
+    assert!(best > 0.9 && best - second > 0.2, "{ranked:?}");
+    // A query that is not a primitive is an error that names it.
+    let out = rhythm(dir.path(), &["recognize", "library/notes.json", "library"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("notes.json"));
 }

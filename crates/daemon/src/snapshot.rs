@@ -20,6 +20,8 @@ pub struct DofSnapshot {
     pub y: f64,
     /// z.
     pub z: f64,
+    /// The DOF's scale (the unit of the learner's feedback gains).
+    pub scale: f64,
 }
 
 /// The state of a learner that makes its primitive, in buffers of a fixed shape.
@@ -46,6 +48,7 @@ impl Snapshot {
                     r: 0.0,
                     y: 0.0,
                     z: 0.0,
+                    scale: 1.0,
                 })
                 .collect(),
             replaying: false,
@@ -84,6 +87,7 @@ impl Snapshot {
             };
             s.y = learner.y(d);
             s.z = learner.z(d);
+            s.scale = learner.scale(d);
         }
         true
     }
@@ -111,6 +115,7 @@ impl Snapshot {
                     r: d.r,
                     y: d.y,
                     z: d.z,
+                    scale: d.scale,
                 })
                 .collect(),
         }

@@ -2,6 +2,9 @@
 //!
 //! Until [`AtomicFile::commit`] the target is untouched; dropping an uncommitted file removes the
 //! temporary. After a crash at any point the target holds either its old contents or the new ones.
+//!
+//! A target that exists and is not a regular file (`/dev/null`, `/dev/stdout`, a FIFO) cannot be
+//! replaced and must not be: it is written to directly, and commit only flushes.
 
 use std::fs::{self, File};
 use std::io::{self, BufWriter, Write};
@@ -12,7 +15,9 @@ use std::sync::atomic::{AtomicU64, Ordering};
 #[derive(Debug)]
 pub struct AtomicFile {
     target: PathBuf,
-    temp: PathBuf,
+    /// The temporary file renamed over the target on commit; `None` when writing a device or
+    /// FIFO directly.
+    temp: Option<PathBuf>,
     writer: Option<BufWriter<File>>,
 }
 
@@ -33,6 +38,18 @@ impl AtomicFile {
                 format!("{}: not a file path", target.display()),
             )
         })?;
+        let special = fs::metadata(&target).is_ok_and(|m| !m.is_file() && !m.is_dir());
+        if special {
+            let file = fs::OpenOptions::new()
+                .write(true)
+                .open(&target)
+                .map_err(|e| with_path(&target, e))?;
+            return Ok(Self {
+                target,
+                temp: None,
+                writer: Some(BufWriter::new(file)),
+            });
+        }
         let temp = target.with_file_name(format!(
             ".{}.tmp-{}-{}",
             name.to_string_lossy(),
@@ -42,7 +59,7 @@ impl AtomicFile {
         let file = File::create(&temp).map_err(|e| with_path(&temp, e))?;
         Ok(Self {
             target,
-            temp,
+            temp: Some(temp),
             writer: Some(BufWriter::new(file)),
         })
     }
@@ -58,12 +75,18 @@ impl AtomicFile {
             .writer
             .take()
             .expect("an uncommitted file has its writer");
+        let Some(temp) = self.temp.clone() else {
+            return writer
+                .into_inner()
+                .map(drop)
+                .map_err(|e| with_path(&self.target, e.into_error()));
+        };
         let file = writer
             .into_inner()
-            .map_err(|e| with_path(&self.temp, e.into_error()))?;
-        file.sync_all().map_err(|e| with_path(&self.temp, e))?;
+            .map_err(|e| with_path(&temp, e.into_error()))?;
+        file.sync_all().map_err(|e| with_path(&temp, e))?;
         drop(file);
-        fs::rename(&self.temp, &self.target).map_err(|e| with_path(&self.target, e))?;
+        fs::rename(&temp, &self.target).map_err(|e| with_path(&self.target, e))?;
         let dir = match self.target.parent() {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
@@ -85,12 +108,12 @@ impl AtomicFile {
 
 impl Write for AtomicFile {
     fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
-        let temp = &self.temp;
+        let path = self.temp.as_deref().unwrap_or(&self.target);
         self.writer
             .as_mut()
             .expect("an uncommitted file has its writer")
             .write(buf)
-            .map_err(|e| with_path(temp, e))
+            .map_err(|e| with_path(path, e))
     }
 
     fn flush(&mut self) -> io::Result<()> {
@@ -103,8 +126,10 @@ impl Write for AtomicFile {
 
 impl Drop for AtomicFile {
     fn drop(&mut self) {
-        if self.writer.take().is_some() {
-            let _ = fs::remove_file(&self.temp);
+        if self.writer.take().is_some()
+            && let Some(temp) = &self.temp
+        {
+            let _ = fs::remove_file(temp);
         }
     }
 }
@@ -120,6 +145,25 @@ mod tests {
             .collect();
         v.sort();
         v
+    }
+
+    #[test]
+    #[cfg(unix)]
+    fn a_device_is_written_to_not_replaced() {
+        use std::os::unix::fs::FileTypeExt;
+        let null = Path::new("/dev/null");
+        let mut f = AtomicFile::create(null).unwrap();
+        f.write_all(b"discarded").unwrap();
+        f.commit().unwrap();
+        assert!(fs::metadata(null).unwrap().file_type().is_char_device());
+        AtomicFile::write(null, b"again").unwrap();
+        assert!(fs::metadata(null).unwrap().file_type().is_char_device());
+        assert!(fs::read_dir("/dev").unwrap().all(|e| {
+            !e.unwrap()
+                .file_name()
+                .to_string_lossy()
+                .starts_with(".null.tmp")
+        }));
     }
 
     #[test]

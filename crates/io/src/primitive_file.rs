@@ -95,8 +95,8 @@ mod tests {
                 "version 7 is not supported",
             ),
             (
-                good.replacen("\"clock\": 1", "\"clock\": 5", 1),
-                "dofs[1].clock",
+                good.replacen("\"clock\": 0", "\"clock\": 5", 1),
+                "dofs[0].clock",
             ),
             ("not json".to_string(), "p.json:1:"),
         ];

@@ -48,7 +48,11 @@ fn bench_system(c: &mut Criterion, name: &str, params: &LearnerParams) {
 }
 
 fn bench_steps(c: &mut Criterion) {
-    for (name, system) in [("pll", CanonicalKind::Pll), ("fourier", CanonicalKind::Fourier), ("pool", CanonicalKind::Pool)] {
+    for (name, system) in [
+        ("pll", CanonicalKind::Pll),
+        ("fourier", CanonicalKind::Fourier),
+        ("pool", CanonicalKind::Pool),
+    ] {
         let mut params = LearnerParams::default();
         params.canonical.system = system;
         if system != CanonicalKind::Pool {

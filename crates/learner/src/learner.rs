@@ -15,6 +15,8 @@
 
 use crate::anchor::PeriodMean;
 use crate::canonical::Canonical;
+use crate::canonical::normalize::Normalizer;
+use crate::canonical::period::PeriodSupervisor;
 use crate::canonical::robust::Remap;
 use crate::derivative::SavitzkyGolay;
 use crate::kernels::{Activation, Kernels};
@@ -88,6 +90,9 @@ pub(crate) struct Clock {
     pub(crate) offset: f64,
     /// Ω of replay, modulable.
     pub(crate) replay_omega: f64,
+    /// The coupling term b Σ_j sin(Φ_j − Φ_i) of this replay tick, eqs. (20)–(21), computed from
+    /// every clock's phase at the tick's start before any clock advances.
+    pull: f64,
     /// Ticks of replay not yet applied to the canonical system: with e(t) = 0 its oscillators
     /// only run free (eqs. (6)–(7)), so they are advanced in one step when learning resumes.
     idle_ticks: u64,
@@ -97,6 +102,12 @@ pub(crate) struct Clock {
     remap: Option<Remap>,
     /// Ticks during which learning waits after a re-mapping (the delayed targets straddle it).
     settle: usize,
+    /// The DOF this clock drives. With several, the canonical system takes the sum of their
+    /// normalised signals (whose period is the common one), and each member has its own period
+    /// supervisor for its frequency ratio to the common fundamental.
+    members: Box<[usize]>,
+    norms: Box<[Normalizer]>,
+    member_periods: Box<[PeriodSupervisor]>,
 }
 
 impl Clock {
@@ -132,6 +143,13 @@ pub(crate) struct Dof {
     demo: f64,
     /// The demonstration's mean over its last period (the anchor with `Anchor::Offset`).
     mean: PeriodMean,
+    /// Mean square of y_demo − g while learning (for the DOF's scale), and its weight.
+    scale_ms: f64,
+    scale_weight: f64,
+    /// The measured position ỹ for slow-down feedback, eqs. (16)–(17), if any.
+    measured: Option<f64>,
+    /// y of the last `feedback.delay` + 1 ticks (newest: the current y), for comparing with ỹ.
+    past_y: History<f64>,
     /// Scratch for re-mapping the weights.
     scratch: Box<[f64]>,
     scratch_act: Activation,
@@ -183,20 +201,59 @@ impl Learner {
         };
         let delay = params.derivative.window / 2;
         // The longest period any clock may report, in ticks (for the anchor's window).
-        let longest_period = (1.0 / params.canonical.robust.min_frequency / params.dt).ceil() as usize + 1;
+        let longest_period =
+            (1.0 / params.canonical.robust.min_frequency / params.dt).ceil() as usize + 1;
         let blank = Tick {
             sample: ClockSample::default(),
             act: Activation::new(out.n),
         };
-        let clocks = (0..n_dof)
-            .map(|_| {
+        let assignment = params.clock.assignment(n_dof)?;
+        let mut clock_of = vec![0; n_dof];
+        for (c, members) in assignment.iter().enumerate() {
+            for &d in members {
+                clock_of[d] = c;
+            }
+        }
+        let robust = &params.canonical.robust;
+        let clocks = assignment
+            .iter()
+            .map(|members| {
                 let canonical = Canonical::new(params);
+                let several = members.len() > 1;
+                let window = (1.0 / robust.min_frequency).max(2.0);
                 Clock {
+                    members: members.clone().into(),
+                    norms: if several {
+                        members
+                            .iter()
+                            .map(|_| Normalizer::new(params.dt, window))
+                            .collect()
+                    } else {
+                        Box::new([])
+                    },
+                    member_periods: if several {
+                        members
+                            .iter()
+                            .map(|_| {
+                                PeriodSupervisor::new(
+                                    params.dt,
+                                    4,
+                                    1.0 / robust.max_frequency,
+                                    1.0 / robust.min_frequency,
+                                    window,
+                                    robust.yin_threshold,
+                                )
+                            })
+                            .collect()
+                    } else {
+                        Box::new([])
+                    },
                     omega: canonical.omega(),
                     phase: canonical.phase(),
                     locked: canonical.locked(),
                     offset: 0.0,
                     replay_omega: canonical.omega(),
+                    pull: 0.0,
                     idle_ticks: 0,
                     canonical,
                     kernels: Kernels::new(out.n, out.width()),
@@ -208,7 +265,7 @@ impl Learner {
             .collect();
         let dofs = (0..n_dof)
             .map(|i| Dof {
-                clock: i,
+                clock: clock_of[i],
                 sg: SavitzkyGolay::new(
                     params.derivative.window,
                     params.derivative.degree,
@@ -220,6 +277,10 @@ impl Learner {
                 error_ms: 0.0,
                 demo: out.g,
                 mean: PeriodMean::new(longest_period),
+                scale_ms: 0.0,
+                scale_weight: 0.0,
+                measured: None,
+                past_y: History::new(params.feedback.delay + 1, out.g),
                 scratch: vec![0.0; out.n].into(),
                 scratch_act: Activation::new(out.n),
             })
@@ -324,19 +385,41 @@ impl Learner {
             (Mode::Learn, None) => self.pause_tick(dt),
             (Mode::Replay, _) => self.replay_tick(dt),
         }
+        for d in self.dofs.iter_mut() {
+            *d.past_y.advance() = d.out.y;
+        }
         self.ticks += 1;
         Ok(())
     }
 
     fn learn_tick(&mut self, demo: &[f64], dt: f64) {
-        for (j, c) in self.clocks.iter_mut().enumerate() {
+        for c in self.clocks.iter_mut() {
             let (before, omega) = (c.phase, c.omega);
-            c.canonical.learn(demo[j], dt);
+            let sample = if c.members.len() == 1 {
+                demo[c.members[0]]
+            } else {
+                let mut sum = 0.0;
+                for ((&d, norm), period) in c
+                    .members
+                    .iter()
+                    .zip(c.norms.iter_mut())
+                    .zip(c.member_periods.iter_mut())
+                {
+                    sum += norm.push(demo[d]);
+                    period.push(demo[d]);
+                }
+                sum
+            };
+            c.canonical.learn(sample, dt);
             c.omega = c.canonical.omega();
             c.phase = wrap(c.canonical.phase() + c.offset);
             c.locked = c.canonical.locked();
             c.remap = c.canonical.take_remap();
-            c.settle = if c.remap.is_some() { self.delay + 1 } else { c.settle.saturating_sub(1) };
+            c.settle = if c.remap.is_some() {
+                self.delay + 1
+            } else {
+                c.settle.saturating_sub(1)
+            };
             c.record(before, omega);
         }
         let out = &self.params.output;
@@ -354,13 +437,22 @@ impl Learner {
                 Anchor::Offset => d.mean.mean(std::f64::consts::TAU / (c.omega * dt)),
             };
             d.out.g = g;
+            // The scale: RMS about the baseline over about the memory of the fit.
+            let a = self.error_decay;
+            d.scale_ms = a * d.scale_ms + (1.0 - a) * (y_demo - g) * (y_demo - g);
+            d.scale_weight = a * d.scale_weight + (1.0 - a);
+            d.out.scale = (d.scale_ms / d.scale_weight).sqrt().max(1e-300);
             if let Some(est) = d.sg.push(y_demo) {
                 let then = c.ticks.get(self.delay);
                 if c.settle == 0 && then.sample.locked && then.sample.omega > 0.0 {
                     if let Some(periods) = out.memory_periods {
-                        d.out.set_lambda(crate::fastmath::exp(-then.sample.omega * dt / (std::f64::consts::TAU * periods)));
+                        d.out.set_lambda(crate::fastmath::exp(
+                            -then.sample.omega * dt / (std::f64::consts::TAU * periods),
+                        ));
                     }
-                    let f_targ = self.gains.target(est.y, est.yd, est.ydd, then.sample.omega, g); // (11)
+                    let f_targ = self
+                        .gains
+                        .target(est.y, est.yd, est.ydd, then.sample.omega, g); // (11)
                     d.out.learn(&then.act, f_targ, out.r);
                 }
             }
@@ -386,18 +478,55 @@ impl Learner {
     }
 
     fn replay_tick(&mut self, dt: f64) {
-        for c in self.clocks.iter_mut() {
+        let fb = &self.params.feedback;
+        let b = self.params.clock.coupling;
+        let n_clocks = self.clocks.len();
+        // Coupling, eqs. (20)–(21): b Σ_j sin(Φ_j − Φ_i), from the phases at the tick's start.
+        if b > 0.0 {
+            for i in 0..n_clocks {
+                let own = self.clocks[i].phase;
+                let pull = b * self
+                    .clocks
+                    .iter()
+                    .map(|o| (o.phase - own).sin())
+                    .sum::<f64>();
+                self.clocks[i].pull = pull;
+            }
+        }
+        for i in 0..n_clocks {
+            // Slow-down, eq. (17): the largest |ỹ − y| among the clock's DOF, in scales.
+            let c = &self.clocks[i];
+            let lag = c
+                .members
+                .iter()
+                .filter_map(|&d| {
+                    let dof = &self.dofs[d];
+                    let sent = *dof.past_y.get(fb.delay);
+                    dof.measured
+                        .map(|m| ((m - sent).abs() / dof.out.scale - fb.tolerance).max(0.0))
+                })
+                .fold(0.0f64, f64::max);
+            let pull = if b > 0.0 { c.pull } else { 0.0 };
+            let rate = c.replay_omega / (1.0 + fb.alpha_pphi * lag) + pull;
+            let c = &mut self.clocks[i];
             let before = c.phase;
             c.omega = c.replay_omega;
             c.idle_ticks += 1;
-            c.phase = wrap(before + dt * c.replay_omega); // (6)
-            c.record(before, c.replay_omega);
+            c.phase = wrap(before + dt * rate); // (6), (17), (20)–(21)
+            c.record(before, rate);
         }
         for d in self.dofs.iter_mut() {
             d.out.g = d.replay_g;
             d.out.r = d.replay_r;
             let now = self.clocks[d.clock].current();
-            d.out.step(now.sample.omega, &now.act, dt, None);
+            // (16): y is pulled by ỹ's error against the y it answers, beyond the tolerance.
+            let band = fb.tolerance * d.out.scale;
+            let error = d.measured.map(|m| m - *d.past_y.get(fb.delay));
+            let feedback = error
+                .filter(|e| e.abs() > band)
+                .map(|e| (fb.alpha_py, d.out.y + e - band * e.signum()));
+            d.out
+                .step(self.clocks[d.clock].replay_omega, &now.act, dt, feedback);
         }
     }
 
@@ -499,6 +628,80 @@ impl Learner {
         }
         self.dofs[dof].replay_r = r;
         Ok(())
+    }
+
+    /// Sets the measured position ỹ of DOF `dof` (for example the robot's joint, mapped back)
+    /// for the slow-down feedback of eqs. (16)–(17) in replay; None switches it off.
+    pub fn set_measured(&mut self, dof: usize, measured: Option<f64>) -> Result<(), StepError> {
+        check_index(dof, self.dofs.len())?;
+        if measured.is_some_and(|m| !m.is_finite()) {
+            return Err(StepError::BadValue {
+                what: "measured position",
+                non_negative: false,
+            });
+        }
+        self.dofs[dof].measured = measured;
+        Ok(())
+    }
+
+    /// Sets the limits (lo, hi) that y of DOF `dof` is repelled from, eqs. (18)–(19), or removes
+    /// them. y stays strictly inside them from the next tick on.
+    pub fn set_limits(&mut self, dof: usize, limits: Option<(f64, f64)>) -> Result<(), StepError> {
+        check_index(dof, self.dofs.len())?;
+        if limits.is_some_and(|(lo, hi)| !(lo.is_finite() && hi.is_finite() && lo < hi)) {
+            return Err(StepError::BadValue {
+                what: "limits (finite, lo < hi)",
+                non_negative: false,
+            });
+        }
+        let gamma = self.params.feedback.gamma;
+        self.dofs[dof].out.set_limits(limits, gamma);
+        Ok(())
+    }
+
+    /// Sets the state (y, z) of DOF `dof`: a perturbation (Fig. 12).
+    pub fn set_state(&mut self, dof: usize, y: f64, z: f64) -> Result<(), StepError> {
+        check_index(dof, self.dofs.len())?;
+        if !(y.is_finite() && z.is_finite()) {
+            return Err(StepError::BadValue {
+                what: "state (y, z)",
+                non_negative: false,
+            });
+        }
+        self.dofs[dof].out.y = y;
+        self.dofs[dof].out.z = z;
+        Ok(())
+    }
+
+    /// Sets the phase Φ of clock `clock`: a perturbation (Fig. 12).
+    pub fn set_phase(&mut self, clock: usize, phase: f64) -> Result<(), StepError> {
+        check_index(clock, self.clocks.len())?;
+        if !phase.is_finite() {
+            return Err(StepError::BadValue {
+                what: "phase",
+                non_negative: false,
+            });
+        }
+        let c = &mut self.clocks[clock];
+        c.phase = wrap(phase);
+        c.offset = wrap(c.phase - c.canonical.phase());
+        Ok(())
+    }
+
+    /// The scale of DOF `dof`: its RMS about its baseline while it was demonstrated.
+    pub fn scale(&self, dof: usize) -> f64 {
+        self.dofs[dof].out.scale
+    }
+
+    /// DOF `dof`'s frequency as a multiple of its clock's fundamental, from its own period
+    /// (e.g. 2 for the y of a figure-8 on a common clock); None while unknown or for a DOF alone
+    /// on its clock (where it is 1).
+    pub fn ratio(&self, dof: usize) -> Option<f64> {
+        let c = &self.clocks[self.dofs[dof].clock];
+        let k = c.members.iter().position(|&m| m == dof)?;
+        let own = c.member_periods.get(k)?.estimate().period?;
+        let omega = self.omega(self.dofs[dof].clock);
+        (omega > 0.0).then(|| std::f64::consts::TAU / omega / own)
     }
 
     /// Ω of replay for clock `clock`.

@@ -15,6 +15,11 @@
 //!
 //! The slow-down feedback of eq. (16), ẏ = Ω (z + α_py (ỹ − y)), is linear in y and is part of the
 //! same propagator.
+//!
+//! The limit repulsion of eqs. (18)–(19), ẏ = Ω (z + l(y)) with l singular at the limits, is applied
+//! after the linear step as an implicit step: y' = y + Ω dt l(y'), solved by bisection inside the
+//! limits. Its right-hand side decreases without bound towards each limit, so the root exists, is
+//! unique, and lies strictly inside: y cannot cross a limit or become infinite, whatever γ and Ω·dt.
 
 use crate::kernels::Activation;
 use crate::rls::KernelRls;
@@ -46,6 +51,11 @@ pub struct OutputSystem {
     pub g: f64,
     /// Amplitude parameter r.
     pub r: f64,
+    /// The DOF's scale (RMS about its baseline): the unit of distances for the feedback gains.
+    pub scale: f64,
+    /// Limits (lo, hi) that y is repelled from, eqs. (18)–(19), and γ·scale⁴.
+    limits: Option<(f64, f64)>,
+    gamma: f64,
     gains: Gains,
     /// 1/(α_z β_z).
     inv_ab: f64,
@@ -61,6 +71,9 @@ impl OutputSystem {
             z: 0.0,
             g,
             r,
+            scale: 1.0,
+            limits: None,
+            gamma: 0.0,
             gains,
             inv_ab: 1.0 / (gains.alpha_z * gains.beta_z),
             rls: KernelRls::new(n, p0, lambda, p_max),
@@ -109,6 +122,20 @@ impl OutputSystem {
     pub fn step(&mut self, omega: f64, a_mid: &Activation, dt: f64, feedback: Option<(f64, f64)>) {
         let f = self.forcing(a_mid);
         self.advance(omega, f, dt, feedback);
+        if let Some((lo, hi)) = self.limits {
+            self.y = repel(self.y, lo, hi, self.gamma * self.scale.powi(4), omega * dt);
+        }
+    }
+
+    /// Sets the limits y is repelled from (eqs. (18)–(19)) with strength γ, or removes them.
+    pub fn set_limits(&mut self, limits: Option<(f64, f64)>, gamma: f64) {
+        self.limits = limits;
+        self.gamma = gamma;
+    }
+
+    /// The limits y is repelled from, if any.
+    pub fn limits(&self) -> Option<(f64, f64)> {
+        self.limits
     }
 
     /// Advances (y, z) by `dt` with a given forcing f held constant.
@@ -130,6 +157,31 @@ impl OutputSystem {
         self.y = y_star + m[0] * dy + m[1] * dz;
         self.z = z_star + m[2] * dy + m[3] * dz;
     }
+}
+
+/// The implicit repulsion step: the y' in (lo, hi) with y' = y + h (A/(y' − lo)³ − A/(hi − y')³),
+/// h = Ω·dt, A = γ·scale⁴ (eq. (19) at both limits). The left side minus the right increases
+/// strictly from −∞ to +∞ over (lo, hi), so bisection finds the unique root; 60 halvings reach
+/// the resolution of a double.
+fn repel(y: f64, lo: f64, hi: f64, a: f64, h: f64) -> f64 {
+    if lo.is_nan() || hi.is_nan() || lo >= hi {
+        return y;
+    }
+    let residual = |v: f64| v - y - h * (a / (v - lo).powi(3) - a / (hi - v).powi(3));
+    let (mut l, mut u) = (lo, hi);
+    for _ in 0..60 {
+        let m = 0.5 * (l + u);
+        if m <= l || m >= u {
+            break;
+        }
+        if residual(m) > 0.0 {
+            u = m;
+        } else {
+            l = m;
+        }
+    }
+    // Strictly inside, even when the limits are a few ulps apart.
+    (0.5 * (l + u)).clamp(lo.next_up(), hi.next_down())
 }
 
 /// e^{A τ} for A = [[−c, 1], [−a b, −a]] and τ = Ω·dt, cached on its arguments.
@@ -268,6 +320,32 @@ mod tests {
             s.advance(6.0, 4.0, 0.01, None);
         }
         assert!((s.y - (2.0 + 4.0 / 16.0)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn repulsion_keeps_y_strictly_inside_its_limits() {
+        for &a in &[1e-6, 1e-3, 1.0, 1e3] {
+            for &y in &[-5.0, -1.0, -0.999_999, 0.0, 0.5, 1.0, 1.000_001, 7.0] {
+                for &h in &[1e-4, 0.06, 1.0, 100.0] {
+                    let v = repel(y, -1.0, 1.0, a, h);
+                    assert!(
+                        v > -1.0 && v < 1.0 && v.is_finite(),
+                        "a={a} y={y} h={h}: {v}"
+                    );
+                    let rhs = y + h * (a / (v + 1.0).powi(3) - a / (1.0 - v).powi(3));
+                    // The implicit equation holds to the bisection's resolution, where it can.
+                    if (y > -0.9 && y < 0.9) && h <= 1.0 {
+                        assert!(
+                            (v - rhs).abs() < 1e-9 * (1.0 + rhs.abs()),
+                            "a={a} y={y} h={h}"
+                        );
+                    }
+                }
+            }
+        }
+        // Far from the limits it barely acts.
+        let v = repel(0.1, -1.0, 1.0, 1e-3, 0.06);
+        assert!((v - 0.1).abs() < 1e-4);
     }
 
     #[test]

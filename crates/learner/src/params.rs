@@ -40,6 +40,8 @@ pub struct LearnerParams {
     pub derivative: DerivativeParams,
     /// How the degrees of freedom share clocks.
     pub clock: ClockParams,
+    /// Feedback terms of replay: slow-down (eqs. (16)–(17)) and limit repulsion (eqs. (18)–(19)).
+    pub feedback: FeedbackParams,
 }
 
 impl Default for LearnerParams {
@@ -65,6 +67,40 @@ impl LearnerParams {
             output: OutputParams::default(),
             derivative: DerivativeParams::default(),
             clock: ClockParams::default(),
+            feedback: FeedbackParams::default(),
+        }
+    }
+}
+
+/// Gains of the feedback terms. Distances are measured in units of each DOF's scale (its RMS
+/// about its baseline, as demonstrated), so the gains are unit-free.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FeedbackParams {
+    /// α_py of eq. (16): how strongly y is pulled towards the measured ỹ while it is held away.
+    pub alpha_py: f64,
+    /// α_pΦ of eq. (17): how strongly the phase slows down with |ỹ − y| (in scales).
+    pub alpha_pphi: f64,
+    /// The part of |ỹ − y| (in scales) that eqs. (16)–(17) ignore: a robot's ordinary tracking
+    /// error (a servo lags its target) must neither slow the phase nor pull y back.
+    pub tolerance: f64,
+    /// Ticks between sending y and measuring the ỹ that answers it (the servo's and the link's
+    /// latency): ỹ is compared with y of that many ticks ago, so that a servo that simply follows
+    /// late does not read as being held. 0..=50.
+    pub delay: usize,
+    /// γ of eq. (19): strength of the repulsion from a DOF's limits (distances in scales).
+    /// Documented range 1e-6 ..= 1.
+    pub gamma: f64,
+}
+
+impl Default for FeedbackParams {
+    fn default() -> Self {
+        Self {
+            alpha_py: 25.0,
+            alpha_pphi: 500.0,
+            tolerance: 0.1,
+            delay: 0,
+            gamma: 1e-3,
         }
     }
 }
@@ -317,12 +353,18 @@ impl Default for DerivativeParams {
 pub struct ClockParams {
     /// The arrangement of clocks.
     pub mode: ClockMode,
+    /// With `mode = "groups"`: the DOF indices of each group; every DOF in exactly one.
+    pub groups: Vec<Vec<usize>>,
+    /// b of eqs. (20)–(21): coupling between the clocks during replay, rad/s (0: none).
+    pub coupling: f64,
 }
 
 impl Default for ClockParams {
     fn default() -> Self {
         Self {
-            mode: ClockMode::PerDof,
+            mode: ClockMode::Common,
+            groups: Vec::new(),
+            coupling: 0.0,
         }
     }
 }
@@ -331,8 +373,52 @@ impl Default for ClockParams {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ClockMode {
+    /// One clock for every DOF (Fig. 17, left): the DOF's common fundamental, found from the sum
+    /// of their normalised signals, with each DOF's frequency ratio to it.
+    Common,
     /// Each DOF has its own canonical system (Fig. 17, centre).
     PerDof,
+    /// One common clock per group of DOF (Fig. 17, right), optionally coupled in replay.
+    Groups,
+}
+
+impl ClockParams {
+    /// The DOF of each clock for `n_dof` DOF, or why the arrangement does not fit.
+    pub fn assignment(&self, n_dof: usize) -> Result<Vec<Vec<usize>>, ParamError> {
+        match self.mode {
+            ClockMode::Common => Ok(vec![(0..n_dof).collect()]),
+            ClockMode::PerDof => Ok((0..n_dof).map(|d| vec![d]).collect()),
+            ClockMode::Groups => {
+                let mut seen = vec![false; n_dof];
+                for g in &self.groups {
+                    if g.is_empty() {
+                        return Err(ParamError::new("clock.groups", "a group is empty"));
+                    }
+                    for &d in g {
+                        if d >= n_dof {
+                            return Err(ParamError::new(
+                                "clock.groups",
+                                format!("DOF {d} does not exist ({n_dof} DOF)"),
+                            ));
+                        }
+                        if std::mem::replace(&mut seen[d], true) {
+                            return Err(ParamError::new(
+                                "clock.groups",
+                                format!("DOF {d} is in two groups"),
+                            ));
+                        }
+                    }
+                }
+                if let Some(d) = seen.iter().position(|s| !s) {
+                    return Err(ParamError::new(
+                        "clock.groups",
+                        format!("DOF {d} is in no group"),
+                    ));
+                }
+                Ok(self.groups.clone())
+            }
+        }
+    }
 }
 
 fn finite_positive(key: &'static str, v: f64) -> Result<(), ParamError> {
@@ -390,7 +476,11 @@ impl LearnerParams {
         if !(1..=crate::canonical::fourier::MAX_HARMONICS).contains(&r.harmonics) {
             return Err(ParamError::new(
                 "canonical.robust.harmonics",
-                format!("must be in 1..={}, got {}", crate::canonical::fourier::MAX_HARMONICS, r.harmonics),
+                format!(
+                    "must be in 1..={}, got {}",
+                    crate::canonical::fourier::MAX_HARMONICS,
+                    r.harmonics
+                ),
             ));
         }
         finite_non_negative("canonical.robust.k", r.k)?;
@@ -399,12 +489,18 @@ impl LearnerParams {
         finite_positive("canonical.robust.min_frequency", r.min_frequency)?;
         finite_positive("canonical.robust.max_frequency", r.max_frequency)?;
         if r.max_frequency <= r.min_frequency {
-            return Err(ParamError::new("canonical.robust.max_frequency", "must be above min_frequency"));
+            return Err(ParamError::new(
+                "canonical.robust.max_frequency",
+                "must be above min_frequency",
+            ));
         }
         if r.max_frequency * 4.0 * self.dt > 0.5 {
             return Err(ParamError::new(
                 "canonical.robust.max_frequency",
-                format!("{} Hz is beyond what the supervisor sees at dt = {} s", r.max_frequency, self.dt),
+                format!(
+                    "{} Hz is beyond what the supervisor sees at dt = {} s",
+                    r.max_frequency, self.dt
+                ),
             ));
         }
         for (key, v) in [
@@ -418,7 +514,10 @@ impl LearnerParams {
             }
         }
         if r.confirm == 0 || r.confirm > 50 {
-            return Err(ParamError::new("canonical.robust.confirm", format!("must be in 1..=50, got {}", r.confirm)));
+            return Err(ParamError::new(
+                "canonical.robust.confirm",
+                format!("must be in 1..=50, got {}", r.confirm),
+            ));
         }
         finite("canonical.fixed.phase", self.canonical.fixed.phase)?;
         if !pool.omega0.is_empty() {
@@ -470,7 +569,10 @@ impl LearnerParams {
         if let Some(m) = out.memory_periods
             && !(m.is_finite() && (0.5..=1000.0).contains(&m))
         {
-            return Err(ParamError::new("output.memory_periods", format!("must be in [0.5, 1000], got {m}")));
+            return Err(ParamError::new(
+                "output.memory_periods",
+                format!("must be in [0.5, 1000], got {m}"),
+            ));
         }
         finite_positive("output.p0", out.p0)?;
         finite_positive("output.p_max", out.p_max)?;
@@ -482,6 +584,23 @@ impl LearnerParams {
         }
         finite("output.g", out.g)?;
         finite("output.r", out.r)?;
+        finite_non_negative("clock.coupling", self.clock.coupling)?;
+        let f = &self.feedback;
+        finite_non_negative("feedback.alpha_py", f.alpha_py)?;
+        finite_non_negative("feedback.alpha_pphi", f.alpha_pphi)?;
+        finite_non_negative("feedback.tolerance", f.tolerance)?;
+        if f.delay > 50 {
+            return Err(ParamError::new(
+                "feedback.delay",
+                format!("must be in 0..=50 ticks, got {}", f.delay),
+            ));
+        }
+        if !(f.gamma.is_finite() && (1e-6..=1.0).contains(&f.gamma)) {
+            return Err(ParamError::new(
+                "feedback.gamma",
+                format!("must be in [1e-6, 1], got {}", f.gamma),
+            ));
+        }
         let d = &self.derivative;
         if !(4..=100).contains(&d.window) || !d.window.is_multiple_of(2) {
             return Err(ParamError::new(

@@ -7,7 +7,8 @@
 //! { "format": "rhythm-primitive", "version": 1,
 //!   "params": { ...LearnerParams... },
 //!   "clocks": [ { "omega": 6.28, "phase": 1.2 } ],
-//!   "dofs": [ { "name": "x", "clock": 0, "w": [ ...N numbers... ], "g": 0.0, "r": 1.0, "y": 0.1, "z": -0.3 } ] }
+//!   "dofs": [ { "name": "x", "clock": 0, "w": [ ...N numbers... ], "g": 0.0, "r": 1.0, "y": 0.1, "z": -0.3,
+//!               "scale": 0.7 } ] }
 //! ```
 //!
 //! Parsing is pure (a string in, a value or an error out); reading and atomic writing of files are
@@ -88,6 +89,14 @@ pub struct DofState {
     pub y: f64,
     /// Scaled velocity z at the end.
     pub z: f64,
+    /// The DOF's scale (RMS about its baseline as demonstrated): the unit of the feedback gains.
+    /// Absent in files written before it existed: 1.
+    #[serde(default = "unit_scale")]
+    pub scale: f64,
+}
+
+fn unit_scale() -> f64 {
+    1.0
 }
 
 /// A learned movement primitive.
@@ -220,6 +229,12 @@ impl Primitive {
                     return Err(invalid(at(name), format!("must be finite, got {v}")));
                 }
             }
+            if !(d.scale.is_finite() && d.scale > 0.0) {
+                return Err(invalid(
+                    at("scale"),
+                    format!("must be finite and > 0, got {}", d.scale),
+                ));
+            }
         }
         Ok(())
     }
@@ -254,6 +269,7 @@ impl Learner {
                     r: if replaying { d.replay_r } else { d.out.r },
                     y: d.out.y,
                     z: d.out.z,
+                    scale: d.out.scale,
                 })
                 .collect(),
         }
@@ -299,6 +315,7 @@ impl Learner {
             d.out.z = s.z;
             d.out.g = s.g;
             d.out.r = s.r;
+            d.out.scale = s.scale;
         }
         learner.set_mode(Mode::Replay);
         Ok(learner)

@@ -61,37 +61,60 @@ fn every_case_meets_its_bounds_for_20_random_initial_frequencies() {
             let mut fail = |what: String| failures.push(format!("{name} (seed {seed:x}): {what}"));
             if case.variation == Variation::FrequencyDrift {
                 if o.end_instantaneous_error >= 0.03 {
-                    fail(format!("mean |Ω − ω|/ω of the last 5 s {:.2} % ≥ 3 %", 100.0 * o.end_instantaneous_error));
+                    fail(format!(
+                        "mean |Ω − ω|/ω of the last 5 s {:.2} % ≥ 3 %",
+                        100.0 * o.end_instantaneous_error
+                    ));
                 }
             } else if o.end_error > 0.01 {
-                fail(format!("5-s mean of Ω {:.2} % from the fundamental", 100.0 * o.end_error));
+                fail(format!(
+                    "5-s mean of Ω {:.2} % from the fundamental",
+                    100.0 * o.end_error
+                ));
             }
             if check_locks {
                 for (lock, (from, due)) in o.lock_times.iter().zip(case.lock_deadlines()) {
                     match lock {
                         Some(t) if *t <= due => {}
-                        Some(t) => fail(format!("locked at {t:.1} s, due by {due:.1} s (from {from} s)")),
+                        Some(t) => fail(format!(
+                            "locked at {t:.1} s, due by {due:.1} s (from {from} s)"
+                        )),
                         None => fail(format!("never locked after {from} s")),
                     }
                 }
             }
             let ratio = o.replay_error / reference;
             if ratio > replay_bound {
-                fail(format!("replay error {ratio:.2} × the batch fit's, bound {replay_bound}"));
+                fail(format!(
+                    "replay error {ratio:.2} × the batch fit's, bound {replay_bound}"
+                ));
             }
             if o.max_phase_step > 1.0 + margin + 1e-9 {
                 fail(format!("Φ stepped {:.3} Ω·dt in a tick", o.max_phase_step));
             }
         }
     }
-    assert!(failures.is_empty(), "{} failures:\n{}", failures.len(), failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{} failures:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
 }
 
 #[test]
 fn fig9_fundamental_is_found_under_its_six_components() {
     for seed in seeds(20) {
-        let o = measure(&Case::new(Signal::Fig9, Variation::Plain, 0.0), &robust_params(seed), 7);
-        assert!(o.end_error < 0.01, "seed {seed:x}: {:.3} %", 100.0 * o.end_error);
+        let o = measure(
+            &Case::new(Signal::Fig9, Variation::Plain, 0.0),
+            &robust_params(seed),
+            7,
+        );
+        assert!(
+            o.end_error < 0.01,
+            "seed {seed:x}: {:.3} %",
+            100.0 * o.end_error
+        );
     }
 }
 
@@ -114,13 +137,19 @@ fn noise_constants_ramps_and_stops_give_no_lock_and_no_learning() {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     let noise: Vec<f64> = (0..3000).map(|_| rng.random::<f64>() - 0.5).collect();
     for (name, f) in [
-        ("white noise", Box::new(move |t: f64| noise[(t * 100.0) as usize % 3000]) as Box<dyn Fn(f64) -> f64>),
+        (
+            "white noise",
+            Box::new(move |t: f64| noise[(t * 100.0) as usize % 3000]) as Box<dyn Fn(f64) -> f64>,
+        ),
         ("a constant", Box::new(|_| 42.0)),
         ("a ramp", Box::new(|t| 3.0 * t - 7.0)),
     ] {
         let (l, locked) = run(f, 30.0);
         assert!(locked.iter().all(|&x| !x), "{name}: locked at some tick");
-        assert!(l.weights(0).iter().all(|&w| w == 0.0), "{name}: weights learned");
+        assert!(
+            l.weights(0).iter().all(|&w| w == 0.0),
+            "{name}: weights learned"
+        );
     }
     // A hand that stops: locked while it moves, unlocked within two periods of stopping, and
     // the weights frozen from then on.
@@ -129,7 +158,11 @@ fn noise_constants_ramps_and_stops_give_no_lock_and_no_learning() {
     let mut frozen = None;
     for k in 0..3000 {
         let t = k as f64 * params.dt;
-        let y = if t < 15.0 { Signal::Fig8.value(t) } else { Signal::Fig8.value(15.0) };
+        let y = if t < 15.0 {
+            Signal::Fig8.value(t)
+        } else {
+            Signal::Fig8.value(15.0)
+        };
         l.step(Some(&[y])).unwrap();
         if (14.0..15.0).contains(&t) {
             assert!(l.locked(0), "not locked at t = {t} while moving");
@@ -155,18 +188,38 @@ fn fig10_halving_carries_the_learned_shape_over_without_a_jump() {
         let y = l.y(0);
         if k > 500 {
             worst_y = worst_y.max((y - last.0).abs());
-            worst_demo = worst_demo.max((Signal::Fig10.value(t) - Signal::Fig10.value(t - params.dt)).abs());
+            worst_demo =
+                worst_demo.max((Signal::Fig10.value(t) - Signal::Fig10.value(t - params.dt)).abs());
         }
         // Φ never moves by more than (1 + margin)·Ω·dt.
         let step = rhythm_learner::phase::wrap_pi(l.phase(0) - last.1).abs();
-        assert!(step <= (1.0 + params.canonical.robust.phase_margin) * l.omega(0) * params.dt + 1e-9, "t = {t}: Φ step {step}");
+        assert!(
+            step <= (1.0 + params.canonical.robust.phase_margin) * l.omega(0) * params.dt + 1e-9,
+            "t = {t}: Φ step {step}"
+        );
         last = (y, l.phase(0));
         omegas.push((t, l.omega(0)));
     }
-    let before: f64 = omegas.iter().filter(|(t, _)| (FIG10_ONSET - 3.0..FIG10_ONSET).contains(t)).map(|p| p.1).sum::<f64>() / 300.0;
-    let after: f64 = omegas.iter().filter(|(t, _)| *t >= 55.0).map(|p| p.1).sum::<f64>() / 500.0;
-    assert!((before / (2.0 * TAU) - 1.0).abs() < 0.01, "before the onset Ω = {before}");
+    let before: f64 = omegas
+        .iter()
+        .filter(|(t, _)| (FIG10_ONSET - 3.0..FIG10_ONSET).contains(t))
+        .map(|p| p.1)
+        .sum::<f64>()
+        / 300.0;
+    let after: f64 = omegas
+        .iter()
+        .filter(|(t, _)| *t >= 55.0)
+        .map(|p| p.1)
+        .sum::<f64>()
+        / 500.0;
+    assert!(
+        (before / (2.0 * TAU) - 1.0).abs() < 0.01,
+        "before the onset Ω = {before}"
+    );
     assert!((after / TAU - 1.0).abs() < 0.01, "at the end Ω = {after}");
     // The per-tick change of y stays that of the movement itself, through the re-mapping.
-    assert!(worst_y < 1.25 * worst_demo, "y moved {worst_y} in a tick; the demonstration at most {worst_demo}");
+    assert!(
+        worst_y < 1.25 * worst_demo,
+        "y moved {worst_y} in a tick; the demonstration at most {worst_demo}"
+    );
 }

@@ -12,7 +12,10 @@ use rhythm_learner::params::CanonicalKind;
 #[test]
 #[ignore = "a survey to read, not a check: run with --ignored --nocapture"]
 fn survey() {
-    let n: usize = std::env::var("SURVEY_SEEDS").ok().and_then(|s| s.parse().ok()).unwrap_or(3);
+    let n: usize = std::env::var("SURVEY_SEEDS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(3);
     let filter = std::env::var("SURVEY_FILTER").unwrap_or_default();
     let system = match std::env::var("SURVEY_SYSTEM").as_deref() {
         Ok("pool") => CanonicalKind::Pool,
@@ -25,18 +28,36 @@ fn survey() {
         "case", "endErr%", "inst%", "lock s", "lockEnd", "maxStep", "replay%", "batch%", "ratio"
     );
     let summary = std::env::var("SURVEY_SUMMARY").is_ok();
-    for case in all_cases().into_iter().filter(|c| c.name().contains(&filter)) {
+    for case in all_cases()
+        .into_iter()
+        .filter(|c| c.name().contains(&filter))
+    {
         let reference = batch_reference(&case, &robust_params(0), 7);
         let mut worst = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0usize);
         for seed in seeds(n) {
             let o = measure(&case, &system_params(system, seed), 7);
             let due = case.lock_deadlines();
-            let late = o.lock_times.iter().zip(&due).filter(|(l, (from, until))| l.is_none_or(|t| t > *until) && *from >= 0.0).count();
-            worst = (worst.0.max(o.end_error), worst.1.max(o.end_instantaneous_error), worst.2.max(o.replay_error / reference), worst.3.max(o.max_phase_step), worst.4 + usize::from(late > 0));
+            let late = o
+                .lock_times
+                .iter()
+                .zip(&due)
+                .filter(|(l, (from, until))| l.is_none_or(|t| t > *until) && *from >= 0.0)
+                .count();
+            worst = (
+                worst.0.max(o.end_error),
+                worst.1.max(o.end_instantaneous_error),
+                worst.2.max(o.replay_error / reference),
+                worst.3.max(o.max_phase_step),
+                worst.4 + usize::from(late > 0),
+            );
             if summary {
                 continue;
             }
-            let lock: Vec<String> = o.lock_times.iter().map(|l| l.map_or("never".to_string(), |t| format!("{t:.1}"))).collect();
+            let lock: Vec<String> = o
+                .lock_times
+                .iter()
+                .map(|l| l.map_or("never".to_string(), |t| format!("{t:.1}")))
+                .collect();
             println!(
                 "{:<34} {:>7.3} {:>7.3} {:>9} {:>7.2} {:>7.3} {:>8.3} {:>8.3} {:>6.2}",
                 case.name(),

@@ -113,7 +113,11 @@ impl AdaptiveFourier {
 
     /// The share of the input's power that the series does not explain (0: all; ~1: none).
     pub fn unexplained(&self) -> f64 {
-        if self.power > 0.0 { (self.residual / self.power).min(1.0) } else { 1.0 }
+        if self.power > 0.0 {
+            (self.residual / self.power).min(1.0)
+        } else {
+            1.0
+        }
     }
 
     /// Amplitude √(α_c² + β_c²) of harmonic c.
@@ -183,7 +187,11 @@ mod tests {
         let f = |t: f64| (TAU * t).sin() + 0.5 * (2.0 * TAU * t + 1.0).cos() + 0.2;
         let mut afs = AdaptiveFourier::new(5.0, 6, 20.0, 2.0);
         run(&mut afs, f, 30.0);
-        assert!((afs.omega() - TAU).abs() < 0.01 * TAU, "ω = {}", afs.omega());
+        assert!(
+            (afs.omega() - TAU).abs() < 0.01 * TAU,
+            "ω = {}",
+            afs.omega()
+        );
         assert!((afs.amplitude(1) - 1.0).abs() < 0.05 && (afs.amplitude(2) - 0.5).abs() < 0.05);
         assert!((afs.alpha[0] - 0.2).abs() < 0.05);
         assert!(afs.unexplained() < 0.01, "{}", afs.unexplained());
@@ -199,7 +207,9 @@ mod tests {
         let dropped: f64 = (4..=6).map(|c| before.amplitude(c)).sum();
         afs.divide(2);
         let y = |a: &AdaptiveFourier, phi: f64| -> f64 {
-            (0..=a.m).map(|c| a.alpha[c] * (c as f64 * phi).cos() + a.beta[c] * (c as f64 * phi).sin()).sum()
+            (0..=a.m)
+                .map(|c| a.alpha[c] * (c as f64 * phi).cos() + a.beta[c] * (c as f64 * phi).sin())
+                .sum()
         };
         assert!((afs.omega() - TAU).abs() < 0.01 * TAU);
         assert!(dropped < 0.05, "{dropped}");

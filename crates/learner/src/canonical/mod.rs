@@ -4,8 +4,8 @@
 //! call): the paper's [`pool::Pool`], the known-frequency [`fixed::Fixed`], and the robust
 //! [`robust::Robust`] (an adaptive Fourier series under a period supervisor).
 
-pub mod fixed;
 pub mod demod;
+pub mod fixed;
 pub mod fourier;
 pub mod normalize;
 pub mod period;
@@ -37,8 +37,16 @@ impl Canonical {
                 let f = &params.canonical.fixed;
                 Canonical::Fixed(fixed::Fixed::new(f.omega, f.phase))
             }
-            CanonicalKind::Fourier => Canonical::Robust(Box::new(robust::Robust::new(&params.canonical.robust, params.dt, false))),
-            CanonicalKind::Pll => Canonical::Robust(Box::new(robust::Robust::new(&params.canonical.robust, params.dt, true))),
+            CanonicalKind::Fourier => Canonical::Robust(Box::new(robust::Robust::new(
+                &params.canonical.robust,
+                params.dt,
+                false,
+            ))),
+            CanonicalKind::Pll => Canonical::Robust(Box::new(robust::Robust::new(
+                &params.canonical.robust,
+                params.dt,
+                true,
+            ))),
         }
     }
 

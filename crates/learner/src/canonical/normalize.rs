@@ -81,7 +81,11 @@ impl Normalizer {
         self.motion_long = self.a_long * self.motion_long + (1.0 - self.a_long) * p;
         let s = self.var.sqrt();
         // A scale of exactly zero (a constant) gives u = 0, not a division by zero.
-        if s > f64::MIN_POSITIVE * 1e6 && s > 1e-12 * self.mean.abs() { d / s } else { 0.0 }
+        if s > f64::MIN_POSITIVE * 1e6 && s > 1e-12 * self.mean.abs() {
+            d / s
+        } else {
+            0.0
+        }
     }
 
     /// The running offset m, in the input's units.
@@ -96,7 +100,11 @@ impl Normalizer {
 
     /// Recent motion relative to the long-term level: about 1 while moving, → 0 once stopped.
     pub fn motion(&self) -> f64 {
-        if self.motion_long > 0.0 { self.motion_short / self.motion_long } else { 0.0 }
+        if self.motion_long > 0.0 {
+            self.motion_short / self.motion_long
+        } else {
+            0.0
+        }
     }
 
     /// Forgets everything (a gap in the input).
@@ -121,13 +129,18 @@ mod tests {
         let signal = |t: f64| (TAU * t).sin() + 0.3 * (2.0 * TAU * t).cos();
         let run = |scale: f64, offset: f64| -> Vec<f64> {
             let mut n = Normalizer::new(0.01, 3.0);
-            (0..2000).map(|k| n.push(offset + scale * signal(k as f64 * 0.01))).collect()
+            (0..2000)
+                .map(|k| n.push(offset + scale * signal(k as f64 * 0.01)))
+                .collect()
         };
         let reference = run(1.0, 0.0);
         for (scale, offset) in [(1e-3, 10e-3), (1e3, -1e4), (640.0, 480.0)] {
             let u = run(scale, offset);
             for (a, b) in u.iter().zip(&reference).skip(500) {
-                assert!((a - b).abs() < 1e-6, "scale {scale}, offset {offset}: {a} vs {b}");
+                assert!(
+                    (a - b).abs() < 1e-6,
+                    "scale {scale}, offset {offset}: {a} vs {b}"
+                );
             }
         }
         let mut n = Normalizer::new(0.01, 3.0);

@@ -64,7 +64,14 @@ pub struct PeriodSupervisor {
 impl PeriodSupervisor {
     /// A supervisor for periods in [`min_period`, `max_period`] s of a signal sampled every `dt`,
     /// decimated by `decimation`, with a forgetting time constant `window` s and YIN `threshold`.
-    pub fn new(dt: f64, decimation: usize, min_period: f64, max_period: f64, window: f64, threshold: f64) -> Self {
+    pub fn new(
+        dt: f64,
+        decimation: usize,
+        min_period: f64,
+        max_period: f64,
+        window: f64,
+        threshold: f64,
+    ) -> Self {
         assert!(decimation >= 1 && min_period > 0.0 && max_period > min_period && window > 0.0);
         let dt_dec = dt * decimation as f64;
         // One lag beyond the longest period so that its dip has a right-hand neighbour.
@@ -192,7 +199,11 @@ impl PeriodSupervisor {
     fn dip(&self, i: usize) -> f64 {
         let (a, b, c) = (self.dn[i - 1], self.dn[i], self.dn[i + 1]);
         let denominator = a - 2.0 * b + c;
-        let shift = if denominator > 0.0 { (0.5 * (a - c) / denominator).clamp(-0.5, 0.5) } else { 0.0 };
+        let shift = if denominator > 0.0 {
+            (0.5 * (a - c) / denominator).clamp(-0.5, 0.5)
+        } else {
+            0.0
+        };
         i as f64 + 1.0 + shift
     }
 
@@ -211,13 +222,21 @@ impl PeriodSupervisor {
             let d = if w > 0.0 { d / w } else { 0.0 };
             cumulative += d;
             let tau = (tau + 1) as f64;
-            *dn = if cumulative > 0.0 { d * tau / cumulative } else { 1.0 };
+            *dn = if cumulative > 0.0 {
+                d * tau / cumulative
+            } else {
+                1.0
+            };
         }
         let mean_d = cumulative / lags as f64;
         // The mean squared difference of an aperiodic signal is twice its variance.
         let mean = self.sum_x / self.weight;
         let variance = (self.sum_x2 / self.weight - mean * mean).max(0.0);
-        let activity = if variance > 0.0 { mean_d / (2.0 * variance) } else { 0.0 };
+        let activity = if variance > 0.0 {
+            mean_d / (2.0 * variance)
+        } else {
+            0.0
+        };
         // First lag (≥ the shortest period) below the threshold, then down to its local minimum.
         let first = (self.min_lag - 1..lags - 1).find(|&i| self.dn[i] < self.threshold);
         let best = match first {
@@ -232,7 +251,8 @@ impl PeriodSupervisor {
         let (index, aperiodicity) = match best {
             Some(i) => (Some(i), self.dn[i]),
             None => {
-                let deepest = (self.min_lag - 1..lags - 1).min_by(|&a, &b| self.dn[a].total_cmp(&self.dn[b]));
+                let deepest =
+                    (self.min_lag - 1..lags - 1).min_by(|&a, &b| self.dn[a].total_cmp(&self.dn[b]));
                 (None, deepest.map_or(1.0, |i| self.dn[i]))
             }
         };
@@ -245,12 +265,17 @@ impl PeriodSupervisor {
             for k in (2..=multiples.floor() as usize).rev() {
                 let centre = (k as f64 * first).round() as usize;
                 let half = ((0.25 * first).round() as usize).max(1);
-                let (lo, hi) = (centre.saturating_sub(half).max(1), (centre + half).min(lags - 2));
+                let (lo, hi) = (
+                    centre.saturating_sub(half).max(1),
+                    (centre + half).min(lags - 2),
+                );
                 if lo > hi {
                     continue;
                 }
                 // The lag index of the deepest point near k·T (index = lag − 1).
-                let j = (lo - 1..hi).min_by(|&a, &b| self.dn[a].total_cmp(&self.dn[b])).unwrap_or(centre - 1);
+                let j = (lo - 1..hi)
+                    .min_by(|&a, &b| self.dn[a].total_cmp(&self.dn[b]))
+                    .unwrap_or(centre - 1);
                 if j > 0 && self.dn[j] < self.threshold {
                     refined = self.dip(j) / k as f64;
                     break;
@@ -295,16 +320,29 @@ mod tests {
             (Signal::Fig14, 1.0),
         ] {
             let e = run(|t| signal.value(t), 20.0);
-            let found = e.period.unwrap_or_else(|| panic!("{}: nothing periodic, {e:?}", signal.name()));
-            assert!((found - period).abs() < 0.02 * period, "{}: {found} s, {e:?}", signal.name());
-            assert!(e.aperiodicity < 0.05 && e.activity > 0.3, "{}: {e:?}", signal.name());
+            let found = e
+                .period
+                .unwrap_or_else(|| panic!("{}: nothing periodic, {e:?}", signal.name()));
+            assert!(
+                (found - period).abs() < 0.02 * period,
+                "{}: {found} s, {e:?}",
+                signal.name()
+            );
+            assert!(
+                e.aperiodicity < 0.05 && e.activity > 0.3,
+                "{}: {e:?}",
+                signal.name()
+            );
         }
     }
 
     #[test]
     fn covers_a_third_of_a_hertz_to_five_hertz() {
         for f in [0.3, 0.5, 1.0, 2.0, 3.5, 5.0] {
-            let e = run(|t| (TAU * f * t).sin() + 0.5 * (2.0 * TAU * f * t).cos(), 20.0);
+            let e = run(
+                |t| (TAU * f * t).sin() + 0.5 * (2.0 * TAU * f * t).cos(),
+                20.0,
+            );
             let found = e.period.unwrap();
             assert!((found * f - 1.0).abs() < 0.03, "{f} Hz: {found} s");
         }

@@ -15,10 +15,10 @@
 //! (1 + margin)·Ω·dt in a tick, whatever the oscillator does.
 
 use super::demod::Demodulator;
-use crate::anchor::PeriodMean;
 use super::fourier::AdaptiveFourier;
 use super::normalize::Normalizer;
 use super::period::PeriodSupervisor;
+use crate::anchor::PeriodMean;
 use crate::params::RobustParams;
 use crate::phase::{wrap, wrap_pi};
 use std::f64::consts::TAU;
@@ -64,6 +64,10 @@ enum Verdict {
 
 /// The oscillator a robust canonical system drives.
 #[derive(Debug, Clone)]
+#[expect(
+    clippy::large_enum_variant,
+    reason = "one per clock, never in a collection; a box would put an indirection on the tick"
+)]
 pub enum Oscillator {
     /// The adaptive Fourier series, on normalised input.
     Fourier(AdaptiveFourier),
@@ -85,7 +89,9 @@ impl Oscillator {
     fn omega(&self) -> f64 {
         match self {
             Oscillator::Fourier(f) => f.omega(),
-            Oscillator::Pll { demod, reference, .. } => {
+            Oscillator::Pll {
+                demod, reference, ..
+            } => {
                 if demod.settled() {
                     *reference + demod.smoothed_drift()
                 } else {
@@ -150,7 +156,12 @@ impl Robust {
                 rate: 0.0,
             }
         } else {
-            Oscillator::Fourier(AdaptiveFourier::new(params.omega0, params.harmonics, params.k, params.eta))
+            Oscillator::Fourier(AdaptiveFourier::new(
+                params.omega0,
+                params.harmonics,
+                params.k,
+                params.eta,
+            ))
         };
         Self {
             params: params.clone(),
@@ -159,7 +170,14 @@ impl Robust {
             norm: Normalizer::new(dt, max_period.max(2.0)),
             detrend: PeriodMean::new((max_period / dt).ceil() as usize + 1),
             detrend_len: (max_period / dt).round(),
-            supervisor: PeriodSupervisor::new(dt, 4, 1.0 / params.max_frequency, max_period, 2.0, params.yin_threshold),
+            supervisor: PeriodSupervisor::new(
+                dt,
+                4,
+                1.0 / params.max_frequency,
+                max_period,
+                2.0,
+                params.yin_threshold,
+            ),
             osc,
             phase: 0.0,
             delta: 0.0,
@@ -196,7 +214,11 @@ impl Robust {
                     f.pull(reference, PULL * cycles, dt);
                 }
             }
-            Oscillator::Pll { demod, reference, rate } => {
+            Oscillator::Pll {
+                demod,
+                reference,
+                rate,
+            } => {
                 demod.push(x, *reference);
                 // A type-2 frequency-locked loop: the reference follows the frequency the fit
                 // measures, and a frequency that drifts at a steady rate is followed without lag.
@@ -205,7 +227,11 @@ impl Robust {
                 // current reference. The supervisor only seeds and re-seeds it.
                 // Acquisition (up to the first lock, and while a seed is being refined) is the
                 // supervisor's; the loop takes over then.
-                if self.ever_locked && self.refine_left == 0 && demod.settled() && demod.share() > 0.02 {
+                if self.ever_locked
+                    && self.refine_left == 0
+                    && demod.settled()
+                    && demod.share() > 0.02
+                {
                     let wn = 0.5 / demod.window();
                     let error = demod.omega() - *reference;
                     if self.locked {
@@ -238,7 +264,10 @@ impl Robust {
     /// the supervisor looks for.
     #[inline]
     fn omega_band(&self) -> f64 {
-        let (lo, hi) = (TAU * self.params.min_frequency * 0.5, TAU * self.params.max_frequency * 2.0);
+        let (lo, hi) = (
+            TAU * self.params.min_frequency * 0.5,
+            TAU * self.params.max_frequency * 2.0,
+        );
         self.omega_mean.clamp(lo, hi)
     }
 
@@ -257,7 +286,10 @@ impl Robust {
     fn verdict(&self) -> Verdict {
         let e = self.supervisor.estimate();
         let moving = self.norm.motion() > 0.1 && e.activity > 0.1;
-        let Some(period) = e.period.filter(|_| moving && e.aperiodicity < self.params.lock_aperiodicity) else {
+        let Some(period) = e
+            .period
+            .filter(|_| moving && e.aperiodicity < self.params.lock_aperiodicity)
+        else {
             return Verdict::Aperiodic;
         };
         let fundamental = TAU / period;
@@ -287,12 +319,26 @@ impl Robust {
         {
             // A settled loop measures the frequency itself (the supervisor lags a drift): it
             // agrees; an unsettled one is in doubt.
-            return if self.seeded && demod.settled() { Verdict::Agree } else { Verdict::Doubt };
+            return if self.seeded && demod.settled() {
+                Verdict::Agree
+            } else {
+                Verdict::Doubt
+            };
         }
         Verdict::Reseed(fundamental)
     }
 
     fn supervise(&mut self) {
+        // A period that agrees with the loop's frequency while the fundamental is missing from
+        // the signal: the phase is read from the harmonic that carries it.
+        if let (Some(period), Oscillator::Pll { demod, .. }) =
+            (self.supervisor.estimate().period, &mut self.osc)
+            && (self.omega_mean * period / TAU - 1.0).abs() < self.params.lock_tolerance
+            && demod.ready()
+            && demod.share() <= 0.02
+        {
+            demod.seek_harmonic();
+        }
         let mut verdict = self.verdict();
         let e = self.supervisor.estimate();
         // The first confident period seeds the frequency, however close the guess was, and until
@@ -354,7 +400,8 @@ impl Robust {
                     _ => 1,
                 };
                 // An unmistakable change (a step of the frequency) needs no confirmation.
-                let obvious = !self.seeded || matches!(correction, Verdict::Reseed(w) if (self.omega_mean / w - 1.0).abs() > 0.3);
+                let obvious = !self.seeded
+                    || matches!(correction, Verdict::Reseed(w) if (self.omega_mean / w - 1.0).abs() > 0.3);
                 if obvious || count >= self.params.confirm {
                     self.apply(correction);
                     self.pending = None;
@@ -388,13 +435,27 @@ impl Robust {
                 f.multiply(k);
                 1.0 / k as f64
             }
-            (Verdict::Divide(k), Oscillator::Pll { reference, demod, rate }) => {
+            (
+                Verdict::Divide(k),
+                Oscillator::Pll {
+                    reference,
+                    demod,
+                    rate,
+                },
+            ) => {
                 *reference /= k as f64;
                 *rate = 0.0;
                 demod.reseeded();
                 k as f64
             }
-            (Verdict::Multiply(k), Oscillator::Pll { reference, demod, rate }) => {
+            (
+                Verdict::Multiply(k),
+                Oscillator::Pll {
+                    reference,
+                    demod,
+                    rate,
+                },
+            ) => {
                 *reference *= k as f64;
                 *rate = 0.0;
                 demod.reseeded();
@@ -406,7 +467,14 @@ impl Robust {
                 self.seeded = true;
                 return;
             }
-            (Verdict::Reseed(omega), Oscillator::Pll { reference, demod, rate }) => {
+            (
+                Verdict::Reseed(omega),
+                Oscillator::Pll {
+                    reference,
+                    demod,
+                    rate,
+                },
+            ) => {
                 *reference = omega;
                 *rate = 0.0;
                 demod.reseeded();

@@ -56,17 +56,24 @@ impl Case {
             _ => 1.0,
         };
         // Amplitude (half the peak-to-peak) and RMS of the base signal over its steady part.
-        let samples: Vec<f64> = (0..20_000).map(|k| signal.value(40.0 + k as f64 * 0.001)).collect();
-        let (lo, hi) = samples.iter().fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+        let samples: Vec<f64> = (0..20_000)
+            .map(|k| signal.value(40.0 + k as f64 * 0.001))
+            .collect();
+        let (lo, hi) = samples
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
         let mean = samples.iter().sum::<f64>() / samples.len() as f64;
-        let rms = (samples.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / samples.len() as f64).sqrt();
+        let rms =
+            (samples.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / samples.len() as f64).sqrt();
         let base_seconds = match signal {
             Signal::Fig3 => 40.0,
             Signal::Fig10 => 60.0,
             _ => 30.0,
         };
         let period = 1.0 / (signal.fundamental(100.0) / TAU * time_scale);
-        let seconds = (base_seconds / time_scale).max(base_seconds).max(12.0 * period);
+        let seconds = (base_seconds / time_scale)
+            .max(base_seconds)
+            .max(12.0 * period);
         Self {
             signal,
             variation,
@@ -79,7 +86,12 @@ impl Case {
     }
 
     pub fn name(&self) -> String {
-        format!("{} {:?}{}", self.signal.name(), self.variation, if self.noise > 0.0 { " noisy" } else { "" })
+        format!(
+            "{} {:?}{}",
+            self.signal.name(),
+            self.variation,
+            if self.noise > 0.0 { " noisy" } else { "" }
+        )
     }
 
     /// The base signal's own time for wall time t (the frequency drift warps it).
@@ -154,7 +166,12 @@ impl Case {
         (0..(self.seconds / dt).round() as usize)
             .map(|k| {
                 let t = k as f64 * dt;
-                self.clean(t) + if self.noise > 0.0 { normal.sample(&mut rng) } else { 0.0 }
+                self.clean(t)
+                    + if self.noise > 0.0 {
+                        normal.sample(&mut rng)
+                    } else {
+                        0.0
+                    }
             })
             .collect()
     }
@@ -227,7 +244,11 @@ pub fn measure(case: &Case, params: &LearnerParams, seed: u64) -> Outcome {
     let tail: Vec<&(f64, f64)> = omegas.iter().filter(|(t, _)| *t >= end_from).collect();
     let mean_omega = tail.iter().map(|(_, w)| w).sum::<f64>() / tail.len() as f64;
     let truth_end = tail.iter().map(|(t, _)| case.fundamental(*t)).sum::<f64>() / tail.len() as f64;
-    let inst = tail.iter().map(|(t, w)| (w - case.fundamental(*t)).abs() / case.fundamental(*t)).sum::<f64>() / tail.len() as f64;
+    let inst = tail
+        .iter()
+        .map(|(t, w)| (w - case.fundamental(*t)).abs() / case.fundamental(*t))
+        .sum::<f64>()
+        / tail.len() as f64;
     let lock_times = case
         .lock_deadlines()
         .iter()
@@ -238,8 +259,14 @@ pub fn measure(case: &Case, params: &LearnerParams, seed: u64) -> Outcome {
                 .map(|d| d.0)
                 .filter(|&s| s > from)
                 .fold(case.seconds, f64::min);
-            let stretch: Vec<&(f64, f64)> = omegas.iter().filter(|(t, _)| *t >= from && *t < until).collect();
-            let last_bad = stretch.iter().rev().find(|(t, w)| (w - case.fundamental(*t)).abs() > 0.02 * case.fundamental(*t));
+            let stretch: Vec<&(f64, f64)> = omegas
+                .iter()
+                .filter(|(t, _)| *t >= from && *t < until)
+                .collect();
+            let last_bad = stretch
+                .iter()
+                .rev()
+                .find(|(t, w)| (w - case.fundamental(*t)).abs() > 0.02 * case.fundamental(*t));
             match last_bad {
                 None => Some(from),
                 Some((t, _)) if *t < until - 1.0 => Some(*t),
@@ -315,7 +342,11 @@ pub fn batch_reference(case: &Case, params: &LearnerParams, seed: u64) -> f64 {
     let dt = params.dt;
     let out = &params.output;
     let samples = case.samples(dt, seed);
-    let mut sg = rhythm_learner::derivative::SavitzkyGolay::new(params.derivative.window, params.derivative.degree, dt);
+    let mut sg = rhythm_learner::derivative::SavitzkyGolay::new(
+        params.derivative.window,
+        params.derivative.degree,
+        dt,
+    );
     let gains = Gains {
         alpha_z: out.alpha_z,
         beta_z: out.beta_z,
@@ -323,7 +354,10 @@ pub fn batch_reference(case: &Case, params: &LearnerParams, seed: u64) -> f64 {
     let end = case.seconds;
     let period = TAU / case.fundamental(end);
     // The true baseline over the last period.
-    let g = (0..1000).map(|j| case.clean(end - period * j as f64 / 1000.0)).sum::<f64>() / 1000.0;
+    let g = (0..1000)
+        .map(|j| case.clean(end - period * j as f64 / 1000.0))
+        .sum::<f64>()
+        / 1000.0;
     // Fit on the last five periods: about what the on-line fit remembers.
     let from = (end - 5.0 * period).max(0.0);
     let (mut phases, mut targets) = (Vec::new(), Vec::new());
@@ -350,7 +384,10 @@ pub fn batch_reference(case: &Case, params: &LearnerParams, seed: u64) -> f64 {
     let mut phase = case.phase(end);
     let ys: Vec<f64> = (0..settle + span)
         .map(|_| {
-            kernels.activate(rhythm_learner::phase::wrap(phase + 0.5 * omega * dt), &mut act);
+            kernels.activate(
+                rhythm_learner::phase::wrap(phase + 0.5 * omega * dt),
+                &mut act,
+            );
             sys.step(omega, &act, dt, None);
             phase += omega * dt;
             sys.y
@@ -377,7 +414,14 @@ pub fn all_cases() -> Vec<Case> {
         cases.push(Case::new(s, Variation::Plain, 0.0));
         cases.push(Case::new(s, Variation::Plain, 0.1));
     }
-    let stationary = [Signal::Fig4, Signal::Fig6, Signal::Fig7, Signal::Fig8, Signal::Fig9, Signal::Fig14];
+    let stationary = [
+        Signal::Fig4,
+        Signal::Fig6,
+        Signal::Fig7,
+        Signal::Fig8,
+        Signal::Fig9,
+        Signal::Fig14,
+    ];
     for s in stationary {
         for v in [
             Variation::Offset,

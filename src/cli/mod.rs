@@ -5,6 +5,7 @@ pub mod daemon;
 pub mod demo;
 pub mod feed;
 pub mod learn;
+pub mod recognize;
 pub mod replay;
 pub mod sim;
 
@@ -20,6 +21,8 @@ pub enum Command {
     Learn(learn::LearnArgs),
     /// Replay a learned primitive, optionally modulated, into a trace.
     Replay(replay::ReplayArgs),
+    /// Rank a library of primitives by the similarity of their weights to one primitive.
+    Recognize(recognize::RecognizeArgs),
     /// Run the simulated HOAP-2 arms: a 1 kHz joint server that follows JointTargets over UDP
     /// and reports JointState.
     Sim(sim::SimArgs),
@@ -42,6 +45,7 @@ impl Command {
         match self {
             Command::Learn(a) => learn::run(a),
             Command::Replay(a) => replay::run(a),
+            Command::Recognize(a) => recognize::run(a),
             Command::Sim(a) => sim::run(a),
             Command::Feed(a) => feed::run(a),
             Command::Daemon(a) => daemon::run(a),

@@ -192,6 +192,11 @@ pub struct MappingConfig {
     pub depth: f64,
     /// Joint space: one entry per DOF, in order.
     pub joints: Vec<JointMap>,
+    /// Give the learner the measured position of each DOF (the robot's joints mapped back, ỹ)
+    /// for the slow-down feedback of eqs. (16)–(17) in replay, and the range the robot can
+    /// follow for the repulsion of eqs. (18)–(19); the gains are `[learner.feedback]`. Off by
+    /// default: `learner.feedback.delay` must first match the robot link's latency.
+    pub feedback: bool,
 }
 
 impl Default for MappingConfig {
@@ -212,6 +217,7 @@ impl Default for MappingConfig {
                     offset: -0.8,
                 },
             ],
+            feedback: false,
         }
     }
 }

@@ -56,6 +56,8 @@ pub struct Settings {
     pub velocity_margin: f64,
     /// Distance (rad) the shaper keeps from each position limit.
     pub position_margin: f64,
+    /// Feed ỹ and the followable range to the learner (slow-down feedback, limit repulsion).
+    pub feedback: bool,
 }
 
 impl Settings {
@@ -70,6 +72,7 @@ impl Settings {
             send_velocities: config.robot.send_velocities,
             velocity_margin: config.robot.velocity_margin,
             position_margin: config.robot.position_margin,
+            feedback: config.mapping.feedback,
         }
     }
 }
@@ -371,6 +374,7 @@ impl Controller {
             learner,
         };
         this.capture_base_r();
+        this.set_learner_limits();
         this.read_learner();
         Ok(this)
     }
@@ -383,6 +387,33 @@ impl Controller {
         }
         for c in 0..self.learner.n_clocks().min(MAX_DOF) {
             self.base_omega[c] = self.learner.replay_omega(c);
+        }
+    }
+
+    /// The range the robot can follow, for the learner's limit repulsion (eqs. (18)–(19)).
+    fn set_learner_limits(&mut self) {
+        for d in 0..self.n_dof {
+            let limits = self
+                .settings
+                .feedback
+                .then(|| self.mapping.dof_limits(d, self.settings.position_margin))
+                .flatten();
+            // Refused only for an invalid range, which dof_limits never gives.
+            let _ = self.learner.set_limits(d, limits);
+        }
+    }
+
+    /// The robot's measured position in each DOF's units (ỹ) for the learner's slow-down
+    /// feedback (eqs. (16)–(17)), while the link is up; otherwise none.
+    fn set_learner_measured(&mut self) {
+        let n = self.n_dof;
+        let mut measured = [f64::NAN; MAX_DOF];
+        let fresh = self.settings.feedback && self.link == LinkState::Up;
+        if let (true, Some((_, s))) = (fresh, &self.joint_state) {
+            self.mapping.measured(&s.positions, &mut measured[..n]);
+        }
+        for (d, &m) in measured[..n].iter().enumerate() {
+            let _ = self.learner.set_measured(d, m.is_finite().then_some(m));
         }
     }
 
@@ -537,11 +568,14 @@ impl Controller {
         self.mode = Mode::Replay;
         self.loaded = true;
         self.capture_base_r();
+        self.set_learner_limits();
         old
     }
 
     /// One loop tick at `wake.tick_time`; see the module documentation.
     pub fn tick(&mut self, wake: &Wake) -> TickOutput {
+        self.update_link(wake.tick_time);
+        self.set_learner_measured();
         let steps = self.catch_up(wake.tick_time);
         self.read_learner();
         let checkpoint = if self.since_checkpoint >= self.settings.checkpoint_ticks {
@@ -550,7 +584,6 @@ impl Controller {
         } else {
             false
         };
-        self.update_link(wake.tick_time);
         let targets = match self.link {
             LinkState::Waiting => None,
             LinkState::Up | LinkState::Lost => Some(self.shape(wake.tick_time)),

@@ -514,7 +514,9 @@ impl Supervisor {
         let mut housekeeping = tokio::time::interval(Duration::from_millis(100));
         // The first look at the counters (and at a robot that never answered) comes after 3 s.
         let started = Instant::now();
-        let mut last_log = started.checked_sub(Duration::from_secs(7)).unwrap_or(started);
+        let mut last_log = started
+            .checked_sub(Duration::from_secs(7))
+            .unwrap_or(started);
         loop {
             tokio::select! {
                 received = socket.recv_from(&mut buf) => {

@@ -230,6 +230,23 @@ impl Mapping {
         }
     }
 
+    /// The range of DOF `dof`'s values that the robot can follow, in the DOF's units, narrowed
+    /// by `margin` rad at each joint limit in joint space; the learner repels y from it
+    /// (eqs. (18)–(19)). Task space: the workspace rectangle, [−1, 1] (the plane clamps beyond).
+    pub fn dof_limits(&self, dof: usize, margin: f64) -> Option<(f64, f64)> {
+        match &self.kind {
+            Kind::Joint(joints) => {
+                let j = joints.get(dof)?;
+                let l = self.model.joint(j.joint).limits;
+                let a = (l.position_min + margin - j.offset) / j.scale;
+                let b = (l.position_max - margin - j.offset) / j.scale;
+                let (lo, hi) = (a.min(b), a.max(b));
+                (lo.is_finite() && hi.is_finite() && lo < hi).then_some((lo, hi))
+            }
+            Kind::Task { .. } => Some((-1.0, 1.0)),
+        }
+    }
+
     /// Task space: the hand position (m) of joints `q`; `None` in joint space.
     pub fn hand(&self, q: &[f64; JOINT_COUNT]) -> Option<Point3<f64>> {
         self.arm()

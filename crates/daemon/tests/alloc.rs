@@ -101,6 +101,7 @@ fn ten_thousand_wake_ups_allocate_nothing() {
     let mut last_target = 0;
     let w = std::f64::consts::TAU * 0.9;
     let mut targets_seen = 0;
+    let mut learned_before = 0;
     for k in 1..=12_000u64 {
         let now = schedule.deadline() + 20_000;
         let t = k as f64 * 0.01;
@@ -159,6 +160,9 @@ fn ten_thousand_wake_ups_allocate_nothing() {
         }
         // The first 2000 wake-ups warm up (learning locks, the link comes up); then count.
         let measured = k > 2000;
+        if k == 2000 {
+            learned_before = shell.report(0).core.counters.learned_ticks;
+        }
         let wake = schedule.wake(now);
         COUNTING.with(|c| c.set(measured));
         shell.iteration(now, wake, || now + 50_000);
@@ -185,11 +189,9 @@ fn ten_thousand_wake_ups_allocate_nothing() {
         "the hot path allocated"
     );
     let report = shell.report(schedule.deadline());
-    assert!(
-        report.core.counters.learned_ticks > 500,
-        "{:?}",
-        report.core.counters
-    );
+    // The counted wake-ups learned (locked, with a demonstration), replayed and held.
+    let learned = report.core.counters.learned_ticks - learned_before;
+    assert!(learned > 100, "{learned} {:?}", report.core.counters);
     assert!(targets_seen > 11_000, "{targets_seen}");
     assert_eq!(report.input.accepted, 12_000);
     assert!(report.record_sent > 11_000);

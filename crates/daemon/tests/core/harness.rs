@@ -61,6 +61,8 @@ pub struct Bench {
     pub jitter: fn(u64) -> u64,
     robot_sequence: u64,
     robot_q: [f64; JOINT_COUNT],
+    /// The robot is held where it is: it reports the same posture whatever it is told.
+    pub held: bool,
     last_target: u64,
     pub trace: Trace,
 }
@@ -82,6 +84,7 @@ impl Bench {
             silent: Vec::new(),
             jitter: |_| 0,
             robot_sequence: 0,
+            held: false,
             last_target: 0,
             trace: Trace::default(),
         }
@@ -126,8 +129,10 @@ impl Bench {
         let out = self.controller.tick(&wake);
         self.trace.wakes += 1;
         if let Some(t) = out.targets {
-            // The robot is exactly where it was told to be.
-            self.robot_q = t.positions;
+            // The robot is exactly where it was told to be, unless it is held.
+            if !self.held {
+                self.robot_q = t.positions;
+            }
             self.last_target = t.sequence;
             self.trace.targets.push((wake.tick_time, t));
         }

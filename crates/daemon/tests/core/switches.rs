@@ -50,12 +50,17 @@ fn modulation_applies_in_replay_only_and_scales_the_learned_amplitude() {
     assert_eq!(bench.controller.modulate(&m).code, ReplyCode::Rejected);
     assert_eq!(bench.controller.set_mode(Mode::Replay).code, ReplyCode::Ok);
     let r_learned = bench.controller.learner().replay_modulation(0).1;
-    let ratio = bench.controller.learner().omega(1) / bench.controller.learner().omega(0);
+    let learner = bench.controller.learner();
+    let ratios: Vec<f64> = (0..learner.n_clocks())
+        .map(|c| learner.omega(c) / learner.omega(0))
+        .collect();
     assert_eq!(bench.controller.modulate(&m).code, ReplyCode::Ok);
     let learner = bench.controller.learner();
     assert_eq!(learner.omega(0), 10.0);
-    // The second DOF's own clock keeps its learned ratio to the first.
-    assert!((learner.omega(1) - 10.0 * ratio).abs() < 1e-12);
+    // With a clock per DOF, the others keep their learned ratio to the first.
+    for (c, ratio) in ratios.iter().enumerate() {
+        assert!((learner.omega(c) - 10.0 * ratio).abs() < 1e-12);
+    }
     assert_eq!(learner.replay_modulation(0), (0.1, 1.5 * r_learned));
     // Setting r = 1.5 again is idempotent: a factor of the learned amplitude, not cumulative.
     bench.controller.modulate(&m);

@@ -3,6 +3,5 @@
 mod daemon;
 mod feed_cli;
 mod learn_cli;
-mod plot_cli;
 mod sim_cli;
 mod support;

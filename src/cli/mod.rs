@@ -5,8 +5,10 @@ pub mod daemon;
 pub mod demo;
 pub mod feed;
 pub mod learn;
+pub mod plot;
 pub mod recognize;
 pub mod replay;
+pub mod repro;
 pub mod sim;
 
 use crate::config::{self, Config};
@@ -21,6 +23,12 @@ pub enum Command {
     Learn(learn::LearnArgs),
     /// Replay a learned primitive, optionally modulated, into a trace.
     Replay(replay::ReplayArgs),
+    /// Draw a trace or a daemon recording: demonstration and learned output, Ω and the lock,
+    /// Φ, kernel activations, the error, and x–y curves (SVG or PNG).
+    Plot(plot::PlotArgs),
+    /// Regenerate a figure of the paper with the learner, and print the measured numbers beside
+    /// the paper's claims.
+    Repro(repro::ReproArgs),
     /// Rank a library of primitives by the similarity of their weights to one primitive.
     Recognize(recognize::RecognizeArgs),
     /// Run the simulated HOAP-2 arms: a 1 kHz joint server that follows JointTargets over UDP
@@ -45,6 +53,8 @@ impl Command {
         match self {
             Command::Learn(a) => learn::run(a),
             Command::Replay(a) => replay::run(a),
+            Command::Plot(a) => plot::run(a),
+            Command::Repro(a) => repro::run(a),
             Command::Recognize(a) => recognize::run(a),
             Command::Sim(a) => sim::run(a),
             Command::Feed(a) => feed::run(a),

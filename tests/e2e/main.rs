@@ -3,5 +3,6 @@
 mod daemon;
 mod feed_cli;
 mod learn_cli;
+mod plot_cli;
 mod sim_cli;
 mod support;

@@ -106,7 +106,8 @@ impl Default for NetworkConfig {
         Self {
             listen: SocketAddr::from(([127, 0, 0, 1], 7400)),
             peer: SocketAddr::from(([127, 0, 0, 1], 0)),
-            state_to: String::new(),
+            // The daemon's `daemon.net.joint_state`: it sends no target before it has a state.
+            state_to: "127.0.0.1:7302".to_owned(),
             state_rate_hz: 100,
             control_from_any_host: false,
             control_key: String::new(),

@@ -12,8 +12,18 @@ use std::time::{Duration, Instant};
 
 #[test]
 fn sim_follows_targets_answers_commands_and_reports_on_shutdown() {
+    // States come to this test's socket (by default they go to the daemon's joint-state port).
+    let socket = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let state_to = socket.local_addr().unwrap().to_string();
     let mut child = Command::new(env!("CARGO_BIN_EXE_rhythm"))
-        .args(["sim", "--listen", "127.0.0.1:0", "--no-realtime"])
+        .args([
+            "sim",
+            "--listen",
+            "127.0.0.1:0",
+            "--no-realtime",
+            "--state-to",
+            &state_to,
+        ])
         .current_dir(repo())
         .env("RUST_LOG", "info")
         .stdout(Stdio::piped())
@@ -33,7 +43,6 @@ fn sim_follows_targets_answers_commands_and_reports_on_shutdown() {
             break rest.split_whitespace().next().unwrap().parse().unwrap();
         }
     };
-    let socket = UdpSocket::bind("127.0.0.1:0").unwrap();
     socket
         .set_read_timeout(Some(Duration::from_millis(200)))
         .unwrap();
@@ -51,7 +60,7 @@ fn sim_follows_targets_answers_commands_and_reports_on_shutdown() {
         socket.send_to(&buf[..len], addr).unwrap();
         std::thread::sleep(Duration::from_millis(10));
     }
-    // States come back to the sender (liveness only).
+    // States come back (liveness only).
     let start = Instant::now();
     let state = loop {
         assert!(start.elapsed() < Duration::from_secs(20), "no JointState");

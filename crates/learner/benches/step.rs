@@ -1,10 +1,11 @@
-//! Cost of one learner tick: learning and replay, one DOF and 64 DOF, per canonical system.
+//! Cost of one learner tick: learning and replay, one DOF and 64 DOF, per canonical system; and
+//! one DOF of the default for N = 10, 25, 50 kernels with each fit of the weights.
 //!
 //! `cargo bench -p rhythm-learner --bench step`. The learner keeps learning a periodic signal
 //! across iterations (as in the daemon), so every iteration is a steady-state tick.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use rhythm_learner::params::CanonicalKind;
+use rhythm_learner::params::{CanonicalKind, Fit};
 use rhythm_learner::signals::Signal;
 use rhythm_learner::{Learner, LearnerParams, Mode};
 use std::hint::black_box;
@@ -21,8 +22,8 @@ fn samples(params: &LearnerParams, n_dof: usize) -> Vec<Vec<f64>> {
         .collect()
 }
 
-fn bench_system(c: &mut Criterion, name: &str, params: &LearnerParams) {
-    for n_dof in [1usize, 64] {
+fn bench_system(c: &mut Criterion, name: &str, params: &LearnerParams, dofs: &[usize]) {
+    for &n_dof in dofs {
         let samples = samples(params, n_dof);
         let mut learner = Learner::new(params, n_dof).unwrap();
         for _ in 0..10 {
@@ -59,7 +60,16 @@ fn bench_steps(c: &mut Criterion) {
             params.output.anchor = rhythm_learner::params::Anchor::Offset;
             params.output.memory_periods = Some(5.0);
         }
-        bench_system(c, name, &params);
+        bench_system(c, name, &params, &[1, 64]);
+    }
+    for fit in [Fit::PerKernel, Fit::Global] {
+        for n in [10, 25, 50] {
+            let mut params = LearnerParams::default();
+            params.output.fit = fit;
+            params.output.n = n;
+            let name = format!("pll-{fit:?}-n{n}").to_lowercase();
+            bench_system(c, &name, &params, &[1]);
+        }
     }
 }
 

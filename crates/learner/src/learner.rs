@@ -271,7 +271,8 @@ impl Learner {
                     params.derivative.degree,
                     params.dt,
                 ),
-                out: OutputSystem::new(out.n, gains, out.p0, out.lambda, out.p_max, out.g, out.r),
+                out: OutputSystem::new(out.n, gains, out.p0, out.lambda, out.p_max, out.g, out.r)
+                    .with_fit(out.fit, out.p0, out.lambda, out.p_max),
                 replay_g: out.g,
                 replay_r: out.r,
                 error_ms: 0.0,
@@ -519,12 +520,14 @@ impl Learner {
             d.out.g = d.replay_g;
             d.out.r = d.replay_r;
             let now = self.clocks[d.clock].current();
-            // (16): y is pulled by ỹ's error against the y it answers, beyond the tolerance.
+            // (16): held when ỹ is off the y it answers (sent `delay` ticks ago) by more than the
+            // tolerance; then y is pulled towards ỹ itself (to within the tolerance). Pulling by
+            // the delayed error instead would close a loop through the delay, which oscillates.
             let band = fb.tolerance * d.out.scale;
-            let error = d.measured.map(|m| m - *d.past_y.get(fb.delay));
-            let feedback = error
-                .filter(|e| e.abs() > band)
-                .map(|e| (fb.alpha_py, d.out.y + e - band * e.signum()));
+            let feedback = d.measured.and_then(|m| {
+                let error = m - *d.past_y.get(fb.delay);
+                (error.abs() > band).then(|| (fb.alpha_py, m - band * error.signum()))
+            });
             d.out
                 .step(self.clocks[d.clock].replay_omega, &now.act, dt, feedback);
         }

@@ -26,6 +26,7 @@ pub mod anchor;
 pub mod canonical;
 pub mod derivative;
 pub mod fastmath;
+pub mod global_rls;
 pub mod kernels;
 pub mod learner;
 pub mod lwr;

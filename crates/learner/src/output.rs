@@ -21,7 +21,9 @@
 //! limits. Its right-hand side decreases without bound towards each limit, so the root exists, is
 //! unique, and lies strictly inside: y cannot cross a limit or become infinite, whatever γ and Ω·dt.
 
+use crate::global_rls::GlobalRls;
 use crate::kernels::Activation;
+use crate::params::Fit;
 use crate::rls::KernelRls;
 
 /// Continuous-time gains of eq. (8).
@@ -59,8 +61,52 @@ pub struct OutputSystem {
     gains: Gains,
     /// 1/(α_z β_z).
     inv_ab: f64,
-    rls: KernelRls,
+    rls: Weights,
     propagator: Propagator,
+}
+
+/// The on-line fit of the weights: per kernel (the paper) or global.
+#[derive(Debug, Clone)]
+enum Weights {
+    PerKernel(KernelRls),
+    Global(GlobalRls),
+}
+
+impl Weights {
+    fn weights(&self) -> &[f64] {
+        match self {
+            Weights::PerKernel(r) => r.weights(),
+            Weights::Global(r) => r.weights(),
+        }
+    }
+
+    fn set_weights(&mut self, w: &[f64]) {
+        match self {
+            Weights::PerKernel(r) => r.set_weights(w),
+            Weights::Global(r) => r.set_weights(w),
+        }
+    }
+
+    fn reset_covariance(&mut self) {
+        match self {
+            Weights::PerKernel(r) => r.reset_covariance(),
+            Weights::Global(r) => r.reset_covariance(),
+        }
+    }
+
+    fn set_lambda(&mut self, lambda: f64) {
+        match self {
+            Weights::PerKernel(r) => r.set_lambda(lambda),
+            Weights::Global(r) => r.set_lambda(lambda),
+        }
+    }
+
+    fn update_active(&mut self, a: &Activation, f_targ: f64, r: f64) {
+        match self {
+            Weights::PerKernel(rls) => rls.update_active(a, f_targ, r),
+            Weights::Global(rls) => rls.update_active(a, f_targ, r),
+        }
+    }
 }
 
 impl OutputSystem {
@@ -76,9 +122,19 @@ impl OutputSystem {
             gamma: 0.0,
             gains,
             inv_ab: 1.0 / (gains.alpha_z * gains.beta_z),
-            rls: KernelRls::new(n, p0, lambda, p_max),
+            rls: Weights::PerKernel(KernelRls::new(n, p0, lambda, p_max)),
             propagator: Propagator::default(),
         }
+    }
+
+    /// The same system with its weights fitted by `fit` (a fresh fit with the same P₀, λ, P_max).
+    pub fn with_fit(mut self, fit: Fit, p0: f64, lambda: f64, p_max: f64) -> Self {
+        let n = self.rls.weights().len();
+        self.rls = match fit {
+            Fit::PerKernel => Weights::PerKernel(KernelRls::new(n, p0, lambda, p_max)),
+            Fit::Global => Weights::Global(GlobalRls::new(n, p0, lambda, p_max)),
+        };
+        self
     }
 
     /// The gains α_z, β_z.

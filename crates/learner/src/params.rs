@@ -282,6 +282,8 @@ pub struct OutputParams {
     pub p0: f64,
     /// Upper bound on P_i: a guard against wind-up of a kernel not visited for a long time.
     pub p_max: f64,
+    /// How the weights are fitted on-line.
+    pub fit: Fit,
     /// How the anchor g of eq. (8) is set while learning.
     pub anchor: Anchor,
     /// Anchor point g of eq. (8) used while learning with `anchor = "fixed"`, in the
@@ -302,11 +304,23 @@ impl Default for OutputParams {
             memory_periods: None,
             p0: 1.0,
             p_max: 1.0e6,
+            fit: Fit::PerKernel,
             anchor: Anchor::Fixed,
             g: 0.0,
             r: 1.0,
         }
     }
+}
+
+/// How the weights are fitted on-line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Fit {
+    /// The paper's per-kernel RLS, eqs. (12)–(15): N scalar regressions, O(active kernels) a tick.
+    PerKernel,
+    /// RLS over all N weights at once (one N×N covariance), fitting the normalised sum of eq. (8)
+    /// itself: better on waveforms with several harmonics, O(N²) a tick.
+    Global,
 }
 
 /// How the anchor g is set while learning.

@@ -291,6 +291,61 @@ fn a_servo_that_follows_late_does_not_slow_the_replay() {
 }
 
 #[test]
+fn a_late_servo_held_and_released_settles_without_oscillating() {
+    // A servo 3 ticks late, told to the learner; held still for 1.7 s, then let go.
+    let mut params = LearnerParams::default();
+    params.feedback.delay = 3;
+    let mut l = Learner::new(&params, 1).unwrap();
+    for k in 0..2000 {
+        l.step(Some(&[Signal::Fig8.value(k as f64 * DT)])).unwrap();
+    }
+    l.set_mode(Mode::Replay);
+    let mut sent = std::collections::VecDeque::from(vec![l.y(0); 4]);
+    let held_at = l.y(0) + 0.5 * l.scale(0);
+    let (mut held_advance, mut free_advance) = (0.0, 0.0);
+    let mut ys = Vec::new();
+    for k in 0..800 {
+        let held = (100..270).contains(&k);
+        let arm = if held { held_at } else { sent[0] };
+        l.set_measured(0, Some(arm)).unwrap();
+        let before = l.phase(0);
+        l.step(None).unwrap();
+        let advance = wrap_pi(l.phase(0) - before);
+        if held {
+            held_advance += advance;
+            ys.push(l.y(0));
+        } else if k >= 400 {
+            free_advance += advance;
+        }
+        sent.pop_front();
+        sent.push_back(l.y(0));
+    }
+    // While held: the phase nearly stops, and y settles near ỹ instead of ringing around it.
+    let expected = l.omega(0) * 1.7;
+    assert!(
+        held_advance < 0.15 * expected,
+        "advanced {held_advance} of {expected} while held"
+    );
+    let tail = &ys[ys.len() - 50..];
+    assert!(
+        half_range(tail) < 0.01 * l.scale(0),
+        "y still moves by {} while held",
+        half_range(tail)
+    );
+    assert!(
+        (tail[49] - held_at).abs() < 0.3 * l.scale(0),
+        "y at {} held at {held_at}",
+        tail[49]
+    );
+    // Released: the servo follows again and the replay runs at Ω.
+    let expected = l.omega(0) * 4.0;
+    assert!(
+        (free_advance / expected - 1.0).abs() < 0.01,
+        "advanced {free_advance} of {expected}"
+    );
+}
+
+#[test]
 fn fig14_y_never_crosses_its_limits_for_any_gain_in_range() {
     let f = |t: f64| Signal::Fig14.value(t);
     let mut previous_room = f64::INFINITY;

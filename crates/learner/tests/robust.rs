@@ -223,3 +223,26 @@ fn fig10_halving_carries_the_learned_shape_over_without_a_jump() {
         "y moved {worst_y} in a tick; the demonstration at most {worst_demo}"
     );
 }
+
+#[test]
+fn the_global_fit_replays_multi_harmonic_waveforms_far_better_than_per_kernel_weights() {
+    // The robust default on Figs. 4, 7 and 9 (clean and noisy), the weights fitted per kernel or
+    // over all kernels at once. Measured (replay error, % of the RMS, per kernel → global):
+    // fig4 19.3 → 1.2, fig7 6.3 → 0.15, fig9 27 → 2.3–4.3; noisy 21.5 → 5.9, 7.5 → 3.2,
+    // 28 → 4.9 (`SURVEY_FIT=global` in tests/survey.rs prints every case).
+    for signal in [Signal::Fig4, Signal::Fig7, Signal::Fig9] {
+        for noise in [0.0, 0.1] {
+            let case = Case::new(signal, Variation::Plain, noise);
+            let mut params = robust_params(3);
+            let per_kernel = measure(&case, &params, 7).replay_error;
+            params.output.fit = rhythm_learner::params::Fit::Global;
+            let global = measure(&case, &params, 7).replay_error;
+            let bound = if noise > 0.0 { 0.6 } else { 0.2 };
+            assert!(
+                global < bound * per_kernel,
+                "{}: global {global:.4}, per kernel {per_kernel:.4}",
+                case.name()
+            );
+        }
+    }
+}

@@ -1,13 +1,16 @@
 //! A survey of the canonical systems over every case of the robust-default issue, printed as a
 //! table: `cargo test --release -p rhythm-learner --test survey -- --ignored --nocapture`.
-//! It asserts nothing; `tests/robust.rs` holds the bounds.
+//! It asserts nothing; `tests/robust.rs` holds the bounds. `SURVEY_SYSTEM=pool|fourier` surveys
+//! another canonical system, `SURVEY_FIT=global` the global fit of the weights, `SURVEY_SEEDS=n`
+//! the number of random initial frequencies, `SURVEY_FILTER=text` the cases whose name has it,
+//! `SURVEY_SUMMARY=1` one line of worst figures per case.
 
 #![allow(clippy::field_reassign_with_default)]
 
 mod common;
 
 use common::cases::{all_cases, batch_reference, measure, robust_params, seeds, system_params};
-use rhythm_learner::params::CanonicalKind;
+use rhythm_learner::params::{CanonicalKind, Fit};
 
 #[test]
 #[ignore = "a survey to read, not a check: run with --ignored --nocapture"]
@@ -22,7 +25,12 @@ fn survey() {
         Ok("fourier") => CanonicalKind::Fourier,
         _ => CanonicalKind::Pll,
     };
-    println!("canonical system: {system:?}");
+    // SURVEY_FIT=global: the weights fitted by the global RLS instead of per kernel.
+    let fit = match std::env::var("SURVEY_FIT").as_deref() {
+        Ok("global") => Fit::Global,
+        _ => Fit::PerKernel,
+    };
+    println!("canonical system: {system:?}, fit: {fit:?}");
     println!(
         "{:<34} {:>7} {:>7} {:>9} {:>7} {:>7} {:>8} {:>8} {:>6}",
         "case", "endErr%", "inst%", "lock s", "lockEnd", "maxStep", "replay%", "batch%", "ratio"
@@ -35,7 +43,9 @@ fn survey() {
         let reference = batch_reference(&case, &robust_params(0), 7);
         let mut worst = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0usize);
         for seed in seeds(n) {
-            let o = measure(&case, &system_params(system, seed), 7);
+            let mut params = system_params(system, seed);
+            params.output.fit = fit;
+            let o = measure(&case, &params, 7);
             let due = case.lock_deadlines();
             let late = o
                 .lock_times

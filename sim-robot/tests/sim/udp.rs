@@ -23,6 +23,8 @@ fn config(sets: &[&str]) -> SimConfig {
     let mut all = vec![
         "network.listen=127.0.0.1:0".to_owned(),
         "timing.realtime=false".to_owned(),
+        // States to the peer or the latest sender (the tests' sockets), not the daemon's port.
+        "network.state_to=\"\"".to_owned(),
     ];
     all.extend(sets.iter().map(|s| s.to_string()));
     SimConfig::from_toml_with_sets(None, &all).unwrap()

@@ -2,15 +2,20 @@
 //! of one shape are recognised among the others by their learned weights (Sect. 5.5).
 
 use rhythm_feed::synth::{HandMotion, HandParams, Shape};
-use rhythm_learner::params::CanonicalKind;
+use rhythm_learner::params::{CanonicalKind, ClockMode};
 use rhythm_learner::recognize::{Compare, similarity};
 use rhythm_learner::{Learner, LearnerParams, Primitive};
 
-/// Learns 20 s of `shape` (seed `seed`) at 100 Hz with a clock at the known frequency.
+/// Learns 20 s of `shape` (seed `seed`) at 100 Hz with canonical system `system` (`fixed`: at the
+/// known frequency).
 fn learn(shape: Shape, seed: u64, system: CanonicalKind) -> Primitive {
     let mut params = LearnerParams::default();
     params.canonical.system = system;
     params.canonical.fixed.omega = std::f64::consts::TAU;
+    if system == CanonicalKind::Pool {
+        // The paper's pool on each DOF (its logic block is not made for a summed signal).
+        params.clock.mode = ClockMode::PerDof;
+    }
     let hand = HandMotion::new(shape, HandParams::default(), seed).unwrap();
     let mut learner = Learner::new(&params, 2).unwrap();
     for k in 0..2000 {
@@ -51,8 +56,13 @@ fn accuracy(system: CanonicalKind) -> (usize, usize, Vec<String>) {
 #[test]
 fn five_noisy_repeats_of_each_shape_are_told_apart_by_their_weights() {
     // Nearest neighbour among the other 14: every repeat finds its own shape, with the clock
-    // given (fixed) and with the paper's adaptive oscillators (pool) finding it.
-    for system in [CanonicalKind::Fixed, CanonicalKind::Pool] {
+    // given (fixed), found by the default (pll, one common clock) and by the paper's adaptive
+    // oscillators (pool, one per DOF).
+    for system in [
+        CanonicalKind::Fixed,
+        CanonicalKind::Pll,
+        CanonicalKind::Pool,
+    ] {
         let (right, total, wrong) = accuracy(system);
         assert_eq!(right, total, "{system:?}: {wrong:?}");
     }

@@ -29,13 +29,32 @@ pub fn reproduce() -> Result<Reproduction, ReproError> {
         out[0] = (x - params.center[0]) / scale;
         out[1] = (y - params.center[1]) / scale;
     };
+    // The same figure-8 without the hand's wander and noise: what the wander costs.
+    let steady = HandMotion::new(Shape::Figure8, params.exact(), SEED)?;
+    let steady_signal = |t: f64, out: &mut [f64]| {
+        let [x, y] = steady.sample(t);
+        out[0] = (x - params.center[0]) / scale;
+        out[1] = (y - params.center[1]) / scale;
+    };
     let mut runs = Vec::new();
-    for (name, mut p) in [("paper's pool", paper()), ("robust default", robust())] {
+    for (name, mut p, exact) in [
+        ("paper's pool", paper(), false),
+        ("robust default", robust(), false),
+        (
+            "robust default, the same figure-8 without wander or noise",
+            robust(),
+            true,
+        ),
+    ] {
         p.clock.mode = ClockMode::PerDof;
         let mut learner = Learner::new(&p, 2)?;
         let mut run = Run::new(&learner);
-        learn(&mut learner, &mut run, SECONDS, signal)?;
-        runs.push((name, run));
+        if exact {
+            learn(&mut learner, &mut run, SECONDS, steady_signal)?;
+        } else {
+            learn(&mut learner, &mut run, SECONDS, signal)?;
+        }
+        runs.push((name, run, exact));
     }
     let pool = &runs[0].1;
     let t = &pool.t;
@@ -56,7 +75,7 @@ pub fn reproduce() -> Result<Reproduction, ReproError> {
         .y_range(0.0, 25.0)
         .series(reference("2π f(t), 4π f(t) of the hand", truth_x))
         .series(reference("", truth_y));
-    for ((name, run), color) in runs.iter().zip([PAPER, ROBUST]) {
+    for ((name, run, _), color) in runs.iter().zip([PAPER, ROBUST]) {
         frequencies = frequencies
             .series(
                 Series::line(format!("{name}: Ω_x"), Series::zip(&run.t, &run.omega[0]))
@@ -133,7 +152,12 @@ pub fn reproduce() -> Result<Reproduction, ReproError> {
             num(true_omega / TAU, 3, "Hz")
         ),
     )];
-    for (name, run) in &runs {
+    for (name, run, exact) in &runs {
+        let tempo = if *exact {
+            TAU * params.frequency
+        } else {
+            true_omega
+        };
         let (wx, wy) = (
             mean(&run.t, &run.omega[0], SECONDS - 10.0, SECONDS),
             mean(&run.t, &run.omega[1], SECONDS - 10.0, SECONDS),
@@ -152,8 +176,8 @@ pub fn reproduce() -> Result<Reproduction, ReproError> {
         claims.push(Claim::judged(
             format!("{name}: Ω_x against the hand's tempo 2π f(t), means over the last 10 s (within 2 %)"),
             "\"the top-right plot shows the learned frequencies\"",
-            format!("{} vs {}", num(wx, 3, ""), num(true_omega, 3, "rad/s")),
-            within(wx, true_omega, 0.02),
+            format!("{} vs {}", num(wx, 3, ""), num(tempo, 3, "rad/s")),
+            within(wx, tempo, 0.02),
         ));
         let (ex, ey) = (
             relative_error(run, 0, SECONDS - 10.0, SECONDS),
@@ -168,7 +192,7 @@ pub fn reproduce() -> Result<Reproduction, ReproError> {
     Ok(Reproduction {
         id: "fig15",
         title: format!(
-            "Fig. 15: a hand-like figure-8 (seed {SEED}), a clock per DOF (paper's pool; robust default beside)"
+            "Fig. 15: a hand-like figure-8 (seed {SEED}), a clock per DOF (paper's pool; robust default beside, with and without the hand's wander)"
         ),
         figure,
         claims,

@@ -226,13 +226,16 @@ fn demo_csv(f: impl Fn(f64) -> [f64; 2]) -> String {
     s
 }
 
+/// A 2-DOF movement as a function of time.
+type Movement = Box<dyn Fn(f64) -> [f64; 2]>;
+
 #[test]
 fn recognize_ranks_the_same_shape_first_whatever_its_phase_baseline_and_speed() {
     use std::f64::consts::TAU;
     let dir = tempfile::tempdir().unwrap();
     let lib = dir.path().join("library");
     fs::create_dir(&lib).unwrap();
-    let shapes: [(&str, Box<dyn Fn(f64) -> [f64; 2]>); 4] = [
+    let shapes: [(&str, Movement); 4] = [
         ("circle", Box::new(|t| [(TAU * t).sin(), (TAU * t).cos()])),
         (
             "figure8",

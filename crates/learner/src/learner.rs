@@ -148,7 +148,7 @@ pub(crate) struct Dof {
     scale_weight: f64,
     /// The measured position ỹ for slow-down feedback, eqs. (16)–(17), if any.
     measured: Option<f64>,
-    /// y of the last `feedback.delay` + 1 ticks (newest: the current y), for comparing with ỹ.
+    /// y of the last ⌊`feedback.delay`⌋ + 2 ticks (newest: the current y), for comparing with ỹ.
     past_y: History<f64>,
     /// Scratch for re-mapping the weights.
     scratch: Box<[f64]>,
@@ -156,6 +156,16 @@ pub(crate) struct Dof {
 }
 
 impl Dof {
+    /// The y sent `delay` ticks ago, linearly interpolated between ticks.
+    fn sent(&self, delay: f64) -> f64 {
+        let whole = delay.floor();
+        let (newer, older) = (
+            *self.past_y.get(whole as usize),
+            *self.past_y.get(whole as usize + 1),
+        );
+        newer + (delay - whole) * (older - newer)
+    }
+
     /// Carries the learned forcing term over a change of the fundamental: the new weights sample
     /// the old forcing term at Φ_sw + factor·(c_i − Φ_sw), and z = ẏ/Ω is rescaled so that ẏ does
     /// not jump. P is reset so that fresh data quickly refine the carried-over shape.
@@ -281,7 +291,7 @@ impl Learner {
                 scale_ms: 0.0,
                 scale_weight: 0.0,
                 measured: None,
-                past_y: History::new(params.feedback.delay + 1, out.g),
+                past_y: History::new(params.feedback.delay.floor() as usize + 2, out.g),
                 scratch: vec![0.0; out.n].into(),
                 scratch_act: Activation::new(out.n),
             })
@@ -502,7 +512,7 @@ impl Learner {
                 .iter()
                 .filter_map(|&d| {
                     let dof = &self.dofs[d];
-                    let sent = *dof.past_y.get(fb.delay);
+                    let sent = dof.sent(fb.delay);
                     dof.measured
                         .map(|m| ((m - sent).abs() / dof.out.scale - fb.tolerance).max(0.0))
                 })
@@ -525,7 +535,7 @@ impl Learner {
             // the delayed error instead would close a loop through the delay, which oscillates.
             let band = fb.tolerance * d.out.scale;
             let feedback = d.measured.and_then(|m| {
-                let error = m - *d.past_y.get(fb.delay);
+                let error = m - d.sent(fb.delay);
                 (error.abs() > band).then(|| (fb.alpha_py, m - band * error.signum()))
             });
             d.out

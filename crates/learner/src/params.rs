@@ -85,9 +85,9 @@ pub struct FeedbackParams {
     /// error (a servo lags its target) must neither slow the phase nor pull y back.
     pub tolerance: f64,
     /// Ticks between sending y and measuring the ỹ that answers it (the servo's and the link's
-    /// latency): ỹ is compared with y of that many ticks ago, so that a servo that simply follows
-    /// late does not read as being held. 0..=50.
-    pub delay: usize,
+    /// latency, fractions allowed): ỹ is compared with y of that long ago, interpolated, so that
+    /// a servo that simply follows late does not read as being held. 0..=50.
+    pub delay: f64,
     /// γ of eq. (19): strength of the repulsion from a DOF's limits (distances in scales).
     /// Documented range 1e-6 ..= 1.
     pub gamma: f64,
@@ -99,7 +99,7 @@ impl Default for FeedbackParams {
             alpha_py: 25.0,
             alpha_pphi: 500.0,
             tolerance: 0.1,
-            delay: 0,
+            delay: 0.0,
             gamma: 1e-3,
         }
     }
@@ -603,10 +603,10 @@ impl LearnerParams {
         finite_non_negative("feedback.alpha_py", f.alpha_py)?;
         finite_non_negative("feedback.alpha_pphi", f.alpha_pphi)?;
         finite_non_negative("feedback.tolerance", f.tolerance)?;
-        if f.delay > 50 {
+        if !(f.delay.is_finite() && (0.0..=50.0).contains(&f.delay)) {
             return Err(ParamError::new(
                 "feedback.delay",
-                format!("must be in 0..=50 ticks, got {}", f.delay),
+                format!("must be in [0, 50] ticks, got {}", f.delay),
             ));
         }
         if !(f.gamma.is_finite() && (1e-6..=1.0).contains(&f.gamma)) {

@@ -235,7 +235,7 @@ fn a_servo_that_follows_late_does_not_slow_the_replay() {
     use rand_distr::{Distribution, Normal};
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(13);
     let mut params = LearnerParams::default();
-    params.feedback.delay = 2;
+    params.feedback.delay = 2.0;
     let mut l = Learner::new(&params, 1).unwrap();
     for k in 0..2000 {
         l.step(Some(&[Signal::Fig8.value(k as f64 * DT)])).unwrap();
@@ -266,7 +266,7 @@ fn a_servo_that_follows_late_does_not_slow_the_replay() {
     let amplitude = half_range(&ys) / half_range(&free_ys);
     assert!((amplitude - 1.0).abs() < 0.01, "amplitude × {amplitude}");
     // Not told the delay, the same servo reads as holding y back.
-    params.feedback.delay = 0;
+    params.feedback.delay = 0.0;
     let mut blind = Learner::new(&params, 1).unwrap();
     for k in 0..2000 {
         blind
@@ -294,7 +294,7 @@ fn a_servo_that_follows_late_does_not_slow_the_replay() {
 fn a_late_servo_held_and_released_settles_without_oscillating() {
     // A servo 3 ticks late, told to the learner; held still for 1.7 s, then let go.
     let mut params = LearnerParams::default();
-    params.feedback.delay = 3;
+    params.feedback.delay = 3.0;
     let mut l = Learner::new(&params, 1).unwrap();
     for k in 0..2000 {
         l.step(Some(&[Signal::Fig8.value(k as f64 * DT)])).unwrap();

@@ -27,12 +27,13 @@ const SHORT_OF: &[(&str, bool, f64)] = &[
     // (3.2 % of the RMS against 1.8 %).
     ("fig3 Plain", true, 1.8),
     ("fig3 Plain noisy", true, 1.3),
-    // Shapes learned while the frequency drifts by ±20 % over 30 s: 1.2–1.7 times the batch fit
-    // at the true phase.
-    ("fig4 FrequencyDrift", true, 1.8),
+    // Shapes learned while the frequency drifts by ±20 % over 30 s: 1.2–2.2 times the batch fit
+    // at the true phase (the phase tracker follows the detector closely, which a hand's wandering
+    // tempo needs, and the detector lags a steady drift by about half its window).
+    ("fig4 FrequencyDrift", true, 1.9),
     ("fig6 FrequencyDrift", true, 1.5),
-    ("fig7 FrequencyDrift", true, 1.6),
-    ("fig8 FrequencyDrift", true, 1.6),
+    ("fig7 FrequencyDrift", true, 2.3),
+    ("fig8 FrequencyDrift", true, 1.7),
     ("fig14 FrequencyDrift", true, 1.3),
     // Fig. 9 time-scaled to a 5 Hz fundamental puts its 8th harmonic at 40 Hz, near the 50 Hz
     // limit of a 100 Hz tick: both fits are poor (the batch fit's error is 53 % of the RMS) and
@@ -228,8 +229,8 @@ fn fig10_halving_carries_the_learned_shape_over_without_a_jump() {
 fn the_global_fit_replays_multi_harmonic_waveforms_far_better_than_per_kernel_weights() {
     // The robust default on Figs. 4, 7 and 9 (clean and noisy), the weights fitted per kernel or
     // over all kernels at once. Measured (replay error, % of the RMS, per kernel → global):
-    // fig4 19.3 → 1.2, fig7 6.3 → 0.15, fig9 27 → 2.3–4.3; noisy 21.5 → 5.9, 7.5 → 3.2,
-    // 28 → 4.9 (`SURVEY_FIT=global` in tests/survey.rs prints every case).
+    // fig4 19.3 → 1.2, fig7 6.3 → 0.13, fig9 27 → 2.2–3.6; noisy 21.7 → 6.8, 7.4 → 3.0,
+    // 27 → 4.3–5.2 (`SURVEY_FIT=global` in tests/survey.rs prints every case).
     for signal in [Signal::Fig4, Signal::Fig7, Signal::Fig9] {
         for noise in [0.0, 0.1] {
             let case = Case::new(signal, Variation::Plain, noise);

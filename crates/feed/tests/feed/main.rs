@@ -2,6 +2,7 @@
 //! evdev mappings on synthetic event sequences, and the device listing on a fake /dev/input.
 
 mod devices;
+mod learned;
 mod lines_udp;
 mod mapping;
 mod recognition;

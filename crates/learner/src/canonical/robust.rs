@@ -24,8 +24,11 @@ use crate::phase::{wrap, wrap_pi};
 use std::f64::consts::TAU;
 
 /// Gain of the phase tracker, per cycle: slow enough to ignore the oscillator's phase wobble within
-/// a period, fast enough to follow a re-seed in about a period.
-const KAPPA: f64 = 2.0;
+/// a period, fast enough to follow a hand's wandering tempo. Measured on hand-like figure-8s with
+/// ±5 % tempo wander (crates/feed/tests/feed/learned.rs, 16 seeds), replayed shape error mean/max:
+/// 8.4 %/20.7 % at 2 per cycle, 5.7 %/13.7 % at 8, 5.5 %/12.8 % at 20; steady frequency drifts
+/// fare worse the higher it is (tests/robust.rs `SHORT_OF`).
+const KAPPA: f64 = 8.0;
 
 /// Rate at which a confident supervisor pulls the oscillator's frequency, per cycle, when they
 /// disagree by more than `DEADBAND`; within it the oscillator tracks on its own.

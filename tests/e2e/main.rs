@@ -1,6 +1,7 @@
 //! End-to-end tests of the `rhythm` binary: real processes, real files, real sockets.
 
 mod daemon;
+mod faults;
 mod feed_cli;
 mod learn_cli;
 mod plot_cli;

@@ -1,0 +1,201 @@
+//! The robot link lost and restored: cut for a second between the daemon and the joint server,
+//! and the daemon killed with SIGKILL and resumed from its checkpoint, while the arm replays. In
+//! both the daemon notices, restarts its targets from the measured posture (no jump: every target
+//! it recorded is within one velocity step of the last, or of the measured joints after a gap),
+//! and nothing is clamped at a limit, by the daemon or the joint server.
+//!
+//! That a resumed daemon replays the checkpoint's primitive (Ω as saved) without an arm is
+//! `daemon::kill_9_then_resume_continues_replay_from_the_checkpoint`; here the arm is attached.
+
+use super::{Run, no_jump, port, recording, sim_clamps};
+use rhythm_soak::rig::{self, loopback};
+use rhythm_wire::{Command, FaultFlags};
+use serde_json::Value;
+use std::net::{SocketAddr, UdpSocket};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// A UDP relay between the daemon and the joint server that can be cut: targets from the
+/// daemon's side go on to the joint server, states from the joint server back to the daemon.
+struct Relay {
+    cut: Arc<AtomicBool>,
+    stop: Arc<AtomicBool>,
+    dropped: Arc<AtomicU64>,
+    threads: Vec<JoinHandle<()>>,
+}
+
+impl Relay {
+    /// Relays between `daemon_side` (bound; the daemon sends its targets here) and a new socket
+    /// that the joint server at `sim` sees as its peer; returns the relay and that socket's
+    /// address (the joint server's `--state-to`).
+    fn start(daemon_side: UdpSocket, daemon: SocketAddr, sim: SocketAddr) -> (Relay, SocketAddr) {
+        let sim_side = UdpSocket::bind("127.0.0.1:0").unwrap();
+        let sim_side_addr = sim_side.local_addr().unwrap();
+        let cut = Arc::new(AtomicBool::new(false));
+        let stop = Arc::new(AtomicBool::new(false));
+        let dropped = Arc::new(AtomicU64::new(0));
+        let forward = |from: UdpSocket, to: UdpSocket, dest: SocketAddr| {
+            let (cut, stop, dropped) = (cut.clone(), Arc::clone(&stop), dropped.clone());
+            from.set_read_timeout(Some(Duration::from_millis(50)))
+                .unwrap();
+            std::thread::spawn(move || {
+                let mut buf = [0u8; 2048];
+                while !stop.load(Ordering::Relaxed) {
+                    let Ok(n) = from.recv(&mut buf) else { continue };
+                    if cut.load(Ordering::Relaxed) {
+                        dropped.fetch_add(1, Ordering::Relaxed);
+                    } else {
+                        let _ = to.send_to(&buf[..n], dest);
+                    }
+                }
+            })
+        };
+        let threads = vec![
+            forward(
+                daemon_side.try_clone().unwrap(),
+                sim_side.try_clone().unwrap(),
+                sim,
+            ),
+            forward(sim_side, daemon_side, daemon),
+        ];
+        let relay = Relay {
+            cut,
+            stop: Arc::clone(&stop),
+            dropped,
+            threads,
+        };
+        (relay, sim_side_addr)
+    }
+}
+
+impl Drop for Relay {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        for t in self.threads.drain(..) {
+            let _ = t.join();
+        }
+    }
+}
+
+fn watchdog(status: &Value) -> bool {
+    status["robot"]["faults"]
+        .as_u64()
+        .is_some_and(|f| f & u64::from(FaultFlags::WATCHDOG.bits()) != 0)
+}
+
+/// After a fault of the robot link: the joint server latched WATCHDOG and the daemon restarted
+/// its targets from the measured posture; `ResetFault` at the joint server lets the arm follow
+/// again, and nothing anywhere was clamped at a limit.
+fn recovers(run: &Run, resyncs_before: u64) {
+    let back = run.wait(Duration::from_secs(5), "the link back, faulted", |s| {
+        rig::link_up(s) && watchdog(s)
+    });
+    assert!(
+        back["targets"]["resyncs"].as_u64().unwrap() > resyncs_before,
+        "{back}"
+    );
+    assert_eq!(back["mode"], "replay");
+    // While faulted the joint server ignores the targets, which hold the measured posture.
+    let faulted = run.sim_status();
+    assert!(faulted["targets"]["ignored_faulted"].as_u64().unwrap() > 0);
+    let reset = run.control.ask(run.control.sim, Command::ResetFault);
+    assert!(matches!(reset, Some((rhythm_wire::ReplyCode::Ok, _))));
+    run.wait(Duration::from_secs(5), "the fault reset", |s| !watchdog(s));
+    std::thread::sleep(Duration::from_secs(1));
+    let following = run.sim_status();
+    assert_eq!(following["phase"], "following", "{following}");
+    assert!(
+        following["targets"]["applied"].as_u64() > faulted["targets"]["applied"].as_u64(),
+        "the arm follows again: {following}"
+    );
+    assert_eq!(sim_clamps(&following), 0, "{following}");
+    let last = run.control.status().unwrap();
+    assert_eq!(last["targets"]["limit_clamps"], 0, "{last}");
+}
+
+#[test]
+fn the_robot_link_cut_for_a_second_and_restored() {
+    let mut run = Run::new(|_| {});
+    let daemon_side = UdpSocket::bind(loopback(run.ports.robot)).unwrap();
+    let sim_addr = loopback(rhythm_soak::rig::free_ports::<1>().unwrap()[0]);
+    let (relay, relay_addr) = Relay::start(daemon_side, run.config.net.joint_state, sim_addr);
+    run.start_sim_at(sim_addr, relay_addr);
+    run.start_daemon(&["--record", "run.mcap"]);
+    let feeder = run.feed();
+    let learned = run.learned();
+    run.replay_slowly(&learned);
+    std::thread::sleep(Duration::from_secs(2));
+    let before = run.control.status().unwrap();
+
+    let cut = Instant::now();
+    relay.cut.store(true, Ordering::Relaxed);
+    let lost = run.wait(Duration::from_secs(2), "the link lost", |s| {
+        s["robot"]["link"] == "lost"
+    });
+    std::thread::sleep(Duration::from_secs(1).saturating_sub(cut.elapsed()));
+    let still = run.control.status().unwrap();
+    relay.cut.store(false, Ordering::Relaxed);
+    assert_eq!(still["robot"]["link"], "lost", "{still}");
+    // The loop goes on while the link is lost: it keeps shaping targets (within the limits,
+    // from the last one sent) for an arm that may come back, and the cut link drops them.
+    let ticks = |s: &Value| s["loop"]["ticks"].as_u64().unwrap();
+    let sent = |s: &Value| port(s, "joint_state")[3];
+    assert!(
+        sent(&still) - sent(&lost) + 2 >= ticks(&still) - ticks(&lost),
+        "lost: {lost}; still: {still}"
+    );
+    assert!(relay.dropped.load(Ordering::Relaxed) > 50);
+    assert_eq!(still["targets"]["limit_clamps"], 0, "{still}");
+
+    recovers(&run, before["targets"]["resyncs"].as_u64().unwrap());
+    drop(feeder);
+    run.shutdown();
+    // The targets stopped while the link was lost and restarted from where the arm stood.
+    let restarts = no_jump(&recording(&run, "run.mcap"));
+    assert!(restarts >= 2, "{restarts} restarts of the targets");
+}
+
+#[test]
+fn the_daemon_killed_and_resumed_drives_the_arm_on_from_where_it_stands() {
+    let mut run = Run::new(|_| {});
+    run.start_sim();
+    run.start_daemon(&[]);
+    let feeder = run.feed();
+    let learned = run.learned();
+    run.replay_slowly(&learned);
+    // The switch to replay wrote a checkpoint.
+    run.wait(Duration::from_secs(5), "a checkpoint", |s| {
+        s["checkpoints"].as_u64() > learned["checkpoints"].as_u64()
+    });
+    std::thread::sleep(Duration::from_secs(1));
+    drop(feeder);
+    run.daemon.as_mut().unwrap().kill();
+    let text = std::fs::read_to_string(run.path().join("store/checkpoint.json")).unwrap();
+    let checkpoint: Value = serde_json::from_str(&text).unwrap();
+    let saved = checkpoint["clocks"][0]["omega"].as_f64().unwrap();
+    // The arm, without targets, holds and then latches WATCHDOG.
+    std::thread::sleep(Duration::from_secs(1));
+
+    run.start_daemon(&["--resume", "--record", "resumed.mcap"]);
+    let resumed = run.wait(Duration::from_secs(10), "the resumed replay", |s| {
+        s["mode"] == "replay" && rig::link_up(s)
+    });
+    let omega = resumed["omega"][0].as_f64().unwrap();
+    assert!(
+        (omega - saved).abs() < 1e-3,
+        "resumed at Ω {omega}, saved {saved}"
+    );
+    run.slow_down(omega);
+    recovers(&run, 0);
+    run.shutdown();
+    // The resumed daemon's first target was one step from the arm's posture, and none jumped.
+    let ticks = recording(&run, "resumed.mcap");
+    assert!(
+        ticks
+            .iter()
+            .any(|t| t.targets.is_some() && t.mode == "replay")
+    );
+    assert!(no_jump(&ticks) >= 1);
+}

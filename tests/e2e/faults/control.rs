@@ -43,10 +43,12 @@ fn control(status: &Value) -> [u64; 3] {
 }
 
 /// Sends a datagram the daemon must refuse: no reply, the refused count up by exactly one, the
-/// accepted count up by the status requests alone, the mode unchanged.
-fn refused(run: &Run, what: &str, socket: &UdpSocket, bytes: &[u8]) {
+/// accepted count up by the status requests alone, the mode unchanged. `datagram` makes it after
+/// the first status request, so that a freshly signed one has a counter above every accepted
+/// one and can be refused for nothing but what the case is about.
+fn refused(run: &Run, what: &str, socket: &UdpSocket, datagram: impl FnOnce() -> Vec<u8>) {
     let before = run.control.status().unwrap();
-    let reply = send(run, socket, bytes, Duration::from_millis(300));
+    let reply = send(run, socket, &datagram(), Duration::from_millis(300));
     assert!(reply.is_none(), "{what}: answered {reply:?}");
     let after = run.control.status().unwrap();
     let ([rx0, ok0, no0], [rx1, ok1, no1]) = (control(&before), control(&after));
@@ -82,20 +84,21 @@ fn forged_foreign_altered_and_replayed_control_is_refused_counted_and_never_acte
     assert_eq!(start["mode"], "learn");
 
     // A validly signed command from a sender not on the allowlist.
-    refused(
-        &run,
-        "foreign",
-        &foreign,
-        &signed(&key, next(), Command::SetMode(Mode::Hold)),
-    );
+    refused(&run, "foreign", &foreign, || {
+        signed(&key, next(), Command::SetMode(Mode::Hold))
+    });
     // Signed, then altered: the command (Learn → Hold) under the original tag, or the tag.
-    let mut altered = signed(&key, next(), Command::SetMode(Mode::Learn));
-    assert_eq!(altered[MODE_OFFSET], 1);
-    altered[MODE_OFFSET] = 3;
-    refused(&run, "altered command", &allowed, &altered);
-    let mut tag = signed(&key, next(), Command::SetMode(Mode::Hold));
-    *tag.last_mut().unwrap() ^= 0x01;
-    refused(&run, "altered tag", &allowed, &tag);
+    refused(&run, "altered command", &allowed, || {
+        let mut altered = signed(&key, next(), Command::SetMode(Mode::Learn));
+        assert_eq!(altered[MODE_OFFSET], 1);
+        altered[MODE_OFFSET] = 3;
+        altered
+    });
+    refused(&run, "altered tag", &allowed, || {
+        let mut tag = signed(&key, next(), Command::SetMode(Mode::Hold));
+        *tag.last_mut().unwrap() ^= 0x01;
+        tag
+    });
 
     // Replays: a captured Hold is served once; after a newer Learn it is refused, and so is a
     // freshly signed command whose counter is not above the last accepted.
@@ -104,13 +107,10 @@ fn forged_foreign_altered_and_replayed_control_is_refused_counted_and_never_acte
     served(&run, &allowed, &hold, "hold");
     let learn = signed(&key, next(), Command::SetMode(Mode::Learn));
     served(&run, &allowed, &learn, "learn");
-    refused(&run, "replayed", &allowed, &hold);
-    refused(
-        &run,
-        "old counter",
-        &allowed,
-        &signed(&key, old, Command::SetMode(Mode::Hold)),
-    );
+    refused(&run, "replayed", &allowed, || hold.clone());
+    refused(&run, "old counter", &allowed, || {
+        signed(&key, old, Command::SetMode(Mode::Hold))
+    });
 
     let end = run.control.status().unwrap();
     assert_eq!(control(&end)[2] - control(&start)[2], 5, "{end}");
@@ -118,8 +118,7 @@ fn forged_foreign_altered_and_replayed_control_is_refused_counted_and_never_acte
 
     // A new daemon refuses what was signed before it started, though it never saw it.
     run.start_daemon(&[]);
-    refused(&run, "replayed after a restart", &allowed, &hold);
-    assert_eq!(control(&run.control.status().unwrap())[2], 1);
+    refused(&run, "replayed after a restart", &allowed, || hold.clone());
     run.shutdown();
 
     // Each class was logged, by the daemon that refused it.

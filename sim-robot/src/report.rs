@@ -254,6 +254,7 @@ mod tests {
             ignored_faulted: big,
             clamped_position: big,
             clamped_velocity: big,
+            slowed: big,
             sessions: big,
         };
         let inj = InjectorStats {

@@ -199,8 +199,15 @@ pub struct TargetStats {
     pub ignored_faulted: u64,
     /// Applied targets changed by a position limit.
     pub clamped_position: u64,
-    /// Applied targets changed by a velocity limit (implied or given).
+    /// Applied targets beyond a velocity limit: a given velocity beyond it, or a step from the
+    /// previous applied target (over the periods between their sequences) faster than it. The
+    /// sender's doing, as `clamped_position` is.
     pub clamped_velocity: u64,
+    /// Applied targets within the limits that the reference could not reach in one period
+    /// without exceeding a joint's velocity limit, because of when they arrived (a predecessor
+    /// late or lost, a successor early): the reference moves at the limit and gets there later.
+    /// The link's doing, not the sender's.
+    pub slowed: u64,
     /// Sender sessions seen (a sequence restarting at 1 starts a new one).
     pub sessions: u64,
 }
@@ -336,6 +343,8 @@ pub struct Simulator {
     sequences: Sequences,
     /// The last applied target's sequence and clamped positions, for backward differences.
     last_applied: Option<(u64, [f64; JOINT_COUNT])>,
+    /// The last applied target's sequence and positions as sent, to judge the sender's steps.
+    last_sent: Option<(u64, [f64; JOINT_COUNT])>,
     pushes: [Option<ActivePush>; JOINT_COUNT],
     faults: FaultFlags,
     /// Status bits that mean "since the previous report".
@@ -411,6 +420,7 @@ impl Simulator {
             last_arrival: None,
             sequences: Sequences::default(),
             last_applied: None,
+            last_sent: None,
             pushes: [None; JOINT_COUNT],
             faults: FaultFlags::empty(),
             since_report: StatusFlags::empty(),
@@ -523,7 +533,25 @@ impl Simulator {
         let clamp = self
             .model
             .clamp_step(&from_positions, &mut positions, self.period_s);
-        let mut velocity_clamped = !clamp.velocity.is_empty();
+        // The sender's step: from its previous applied target, over the periods between them,
+        // while the reference follows the stream; from where the reference is when it awaits a
+        // first target or has braked to a hold (a sender resuming after a gap starts from the
+        // joints it measures).
+        let following = matches!(self.phase, Phase::Following | Phase::Extrapolating);
+        let beyond_step = match self.last_sent {
+            Some((seq, previous)) if following => {
+                let periods = targets.sequence.saturating_sub(seq).max(1) as f64;
+                (0..JOINT_COUNT).any(|i| {
+                    let reach = self.model.joint(i).limits.velocity_max * periods * self.period_s;
+                    (targets.positions[i] - previous[i]).abs() > reach * (1.0 + 1e-9)
+                })
+            }
+            _ => !clamp.velocity.is_empty(),
+        };
+        let mut velocity_clamped = beyond_step;
+        if !clamp.velocity.is_empty() && !beyond_step {
+            self.stats.targets.slowed += 1;
+        }
         let mut end_velocity = match (targets.velocities, self.last_applied) {
             (Some(v), _) => v,
             (None, Some((seq, previous))) if self.phase != Phase::Awaiting => {
@@ -579,6 +607,7 @@ impl Simulator {
         self.segment_start = self.time;
         self.last_arrival = Some(arrival);
         self.last_applied = Some((targets.sequence, positions));
+        self.last_sent = Some((targets.sequence, targets.positions));
         self.phase = Phase::Following;
         TargetOutcome::Applied { clamped }
     }
@@ -604,6 +633,7 @@ impl Simulator {
                 min_offset: None,
             };
             self.last_applied = None;
+            self.last_sent = None;
             return None;
         }
         if sequence > s.newest {

@@ -10,6 +10,7 @@ pub mod recognize;
 pub mod replay;
 pub mod repro;
 pub mod sim;
+pub mod soak;
 
 use crate::config::{self, Config};
 use anyhow::Result;
@@ -42,6 +43,9 @@ pub enum Command {
     Daemon(daemon::DaemonArgs),
     /// Command a running daemon: mode, modulation, save, load, recognize, status, shutdown.
     Ctl(ctl::CtlArgs),
+    /// The simulated arm, the daemon and a lossy feeder together under load, beside a bare timer
+    /// probe: a JSON report, and a failure naming every bound that broke.
+    Soak(soak::SoakArgs),
     /// The whole system in one command: the simulated arm, the daemon and a hand-like figure-8;
     /// learn, replay, modulate, and report.
     Demo(demo::DemoArgs),
@@ -61,6 +65,7 @@ impl Command {
             Command::Daemon(a) => daemon::run(a),
             Command::Ctl(a) => ctl::run(a),
             Command::Demo(a) => demo::run(a),
+            Command::Soak(a) => soak::run(a),
         }
     }
 }

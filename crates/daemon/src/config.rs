@@ -243,7 +243,7 @@ pub struct LoopConfig {
 impl Default for LoopConfig {
     fn default() -> Self {
         Self {
-            offset_us: 370,
+            offset_us: 650,
             spin_us: 150,
             fifo_priority: 80,
             mlock: true,

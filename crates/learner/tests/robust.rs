@@ -9,7 +9,7 @@ mod common;
 
 use common::cases::{Case, Variation, all_cases, batch_reference, measure, robust_params, seeds};
 use rhythm_learner::signals::{FIG10_ONSET, Signal};
-use rhythm_learner::{Learner, LearnerParams};
+use rhythm_learner::{Learner, LearnerParams, Mode};
 use std::f64::consts::TAU;
 
 /// Cases held to a weaker bound than the issue's, with what was measured over 20 seeds.
@@ -243,6 +243,73 @@ fn the_global_fit_replays_multi_harmonic_waveforms_far_better_than_per_kernel_we
                 global < bound * per_kernel,
                 "{}: global {global:.4}, per kernel {per_kernel:.4}",
                 case.name()
+            );
+        }
+    }
+}
+
+/// Learning resumed after a replay, or after the demonstration stopped for a while, starts the
+/// supervisor's and the detector's windows afresh: it re-locks within 4 s (measured 2.6–2.8 s), a
+/// lock means Ω within 2 % also while it re-locks, and 15 s later Ω is within 0.6 % (measured
+/// 0.22 %). Fitting the new samples into the old windows re-locked only after 6 s here, and on a
+/// hand-like figure-8 made Ω swing by up to 60 % while the lock held and left it 1.3 % off.
+#[test]
+fn learning_resumed_after_a_replay_or_a_stopped_demonstration_finds_the_tempo_again() {
+    let omega = TAU * 0.9;
+    // A figure-8 in pixels whose size breathes by ±15 %, with a little sensor ripple.
+    let demo = |t: f64| {
+        let size = 1.0 + 0.15 * (0.7 * t).sin();
+        [
+            400.0 + 120.0 * size * (omega * t).sin() + 3.0 * (37.1 * t).sin(),
+            300.0 + 60.0 * size * (2.0 * omega * t + 0.4).sin() + 3.0 * (41.3 * t).sin(),
+        ]
+    };
+    for seed in seeds(6) {
+        let mut l = Learner::new(&robust_params(seed), 2).unwrap();
+        let mut k = 0u64;
+        let tick = |l: &mut Learner, k: &mut u64, input: bool| {
+            let t = *k as f64 * 0.01;
+            *k += 1;
+            l.step(input.then(|| demo(t)).as_ref().map(|d| &d[..]))
+                .unwrap();
+        };
+        for _ in 0..2000 {
+            tick(&mut l, &mut k, true);
+        }
+        for gap in 0..5 {
+            // Odd gaps: the demonstration stops while learning; even ones: a replay.
+            let replay = gap % 2 == 0;
+            if replay {
+                l.set_mode(Mode::Replay);
+            }
+            for _ in 0..(300 + 170 * gap) {
+                tick(&mut l, &mut k, false);
+            }
+            l.set_mode(Mode::Learn);
+            let mut relocked = None;
+            for i in 0..1500 {
+                tick(&mut l, &mut k, true);
+                let error = l.omega(0) / omega - 1.0;
+                if l.locked(0) {
+                    relocked.get_or_insert(i);
+                    assert!(
+                        error.abs() < 0.02,
+                        "seed {seed} gap {gap}: locked at Ω {:+.2} % off, {:.2} s after resuming",
+                        100.0 * error,
+                        i as f64 * 0.01
+                    );
+                }
+            }
+            let error = l.omega(0) / omega - 1.0;
+            assert!(
+                error.abs() < 0.006 && l.locked(0),
+                "seed {seed} gap {gap}: Ω {:+.2} % off 15 s after resuming",
+                100.0 * error
+            );
+            let relocked = relocked.expect("it re-locks") as f64 * 0.01;
+            assert!(
+                relocked < 4.0,
+                "seed {seed} gap {gap}: re-locked after {relocked} s"
             );
         }
     }

@@ -139,3 +139,54 @@ fn the_success_rate_is_targets_on_time_over_targets_expected_while_the_link_is_u
     let rate = s.success_rate(Duration::from_millis(10)).unwrap();
     assert!((rate - 90.0 / 149.0).abs() < 1e-12, "{rate}");
 }
+
+#[test]
+fn a_target_slowed_by_its_arrival_is_not_a_limit_clamp_but_a_step_beyond_the_limit_is() {
+    let model = RobotModel::hoap2();
+    let q = mid_range(&model);
+    let v_max = model.joint(0).limits.velocity_max;
+    let mut sim = sim_at(q);
+    // A ramp on joint 0 at 95 % of the velocity limit, one target per period.
+    let at = |k: u64| {
+        let mut p = q;
+        p[0] = q[0] + 0.95 * v_max * 0.01 * k as f64;
+        p
+    };
+    let mut k = 0;
+    for _ in 0..5 {
+        k += 1;
+        sim.on_targets(&target(k, at(k), None), sim.time());
+        steps(&mut sim, 10);
+    }
+    // One target 3 ms late, its successor on time: the reference is 3 ms behind the ramp and
+    // cannot catch up in one period within the limit.
+    steps(&mut sim, 3);
+    k += 1;
+    sim.on_targets(&target(k, at(k), None), sim.time());
+    steps(&mut sim, 7);
+    k += 1;
+    assert_eq!(
+        sim.on_targets(&target(k, at(k), None), sim.time()),
+        TargetOutcome::Applied { clamped: false }
+    );
+    let t = sim.stats().targets;
+    assert_eq!((t.clamped_velocity, t.clamped_position), (0, 0), "{t:?}");
+    assert_eq!(t.slowed, 1);
+    // A step of 1.5 periods' reach in one period is the sender's: a clamp.
+    steps(&mut sim, 10);
+    let mut jump = at(k);
+    jump[0] += 1.5 * v_max * 0.01;
+    k += 1;
+    assert_eq!(
+        sim.on_targets(&target(k, jump, None), sim.time()),
+        TargetOutcome::Applied { clamped: true }
+    );
+    assert_eq!(sim.stats().targets.clamped_velocity, 1);
+    // After a lost target the step is judged over both periods.
+    steps(&mut sim, 20);
+    let mut two = jump;
+    two[0] += 1.5 * v_max * 0.01;
+    k += 2;
+    sim.on_targets(&target(k, two, None), sim.time());
+    assert_eq!(sim.stats().targets.clamped_velocity, 1);
+}

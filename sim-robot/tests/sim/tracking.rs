@@ -198,9 +198,12 @@ fn a_step_in_the_targets_is_followed_at_the_velocity_limit_and_settles() {
     assert!((state.positions[0] - 0.8).abs() < 1e-5);
     // The reference stops dead at the end of a 5 rad/s ramp; the arm overshoots a little.
     assert!(peak - 0.8 < 0.03, "overshoot {}", peak - 0.8);
-    // 0.8 rad at 5 rad/s takes 16 targets; the first ones are clamped.
-    let clamped = sim.stats().targets.clamped_velocity;
-    assert!((14..=17).contains(&clamped), "{clamped}");
+    // 0.8 rad at 5 rad/s takes 16 targets: the step, sent at once, is beyond the velocity limit
+    // (the sender's doing) once; the same target repeated is within it, but the reference cannot
+    // reach it in one period, so the following ones are slowed (counted apart).
+    let t = sim.stats().targets;
+    assert_eq!(t.clamped_velocity, 1);
+    assert!((13..=16).contains(&t.slowed), "{t:?}");
     assert_eq!(sim.stats().targets.clamped_position, 0);
 }
 

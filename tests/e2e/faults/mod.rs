@@ -200,16 +200,14 @@ fn port(status: &Value, name: &str) -> [u64; 5] {
     std::array::from_fn(|i| p[i].as_u64().unwrap())
 }
 
-/// Targets the joint server clamped at a limit that the host's pauses do not explain: every
-/// one clamped at a position limit, and those clamped at a velocity limit beyond the count of
-/// targets that arrived late. A target delayed by a pause of the VM (up to 110 ms here) finds
-/// the joint server's reference already braking to a hold, so its step from there can exceed
-/// the limit though the daemon's own steps never do ([`no_jump`] checks those from its recording);
-/// `rhythm soak` measures what the pauses do.
+/// Targets the joint server clamped at a limit: beyond a position limit, or a step from the
+/// previous target (from the held reference after a gap) beyond a velocity limit — the sender's
+/// doing. Targets that the reference could not reach in one period because of when they arrived
+/// (a pause of the VM delays a datagram by up to 110 ms here) are counted apart as `slowed`.
 fn sim_clamps(report: &Value) -> u64 {
     let t = &report["targets"];
     let count = |k: &str| t[k].as_u64().unwrap();
-    count("clamped_position") + count("clamped_velocity").saturating_sub(count("late"))
+    count("clamped_position") + count("clamped_velocity")
 }
 
 /// Checks every target of a recording: within the joint limits, and within one velocity step

@@ -347,6 +347,20 @@ impl Demodulator {
         self.len as f64 * self.dt
     }
 
+    /// Starts the window afresh after the input stopped for a while (the samples before and after
+    /// a gap do not make one signal): ψ advances by `advance` (the reference's phase over the
+    /// gap, rad), the window empties, and the frequency error is forgotten as after a re-seed.
+    /// δ is kept, so the phase read stays continuous until the new window's first fit.
+    pub fn restart(&mut self, advance: f64) {
+        self.psi = wrap(self.psi + advance);
+        self.count = 0;
+        self.len = 0;
+        self.sums = [0.0; SUMS];
+        self.since_recompute = 0;
+        self.since_fit = 0;
+        self.reseeded();
+    }
+
     /// Forgets the measured frequency error (after the reference was re-seeded): until a whole
     /// window has passed at the new reference, δ̇ is taken as zero.
     pub fn reseeded(&mut self) {

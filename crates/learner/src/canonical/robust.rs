@@ -30,6 +30,9 @@ use std::f64::consts::TAU;
 /// fare worse the higher it is (tests/robust.rs `SHORT_OF`).
 const KAPPA: f64 = 8.0;
 
+/// A gap in the input of this many periods or more restarts the windows (see `restart`).
+const RESTART_AFTER: f64 = 0.125;
+
 /// Rate at which a confident supervisor pulls the oscillator's frequency, per cycle, when they
 /// disagree by more than `DEADBAND`; within it the oscillator tracks on its own.
 const PULL: f64 = 4.0;
@@ -145,6 +148,8 @@ pub struct Robust {
     reference: Option<f64>,
     /// The oscillator's ω averaged over about a period (its ripple removed).
     omega_mean: f64,
+    /// Time run free since the last sample, s.
+    idle: f64,
 }
 
 impl Robust {
@@ -196,12 +201,19 @@ impl Robust {
             refine_left: usize::MAX,
             reference: None,
             omega_mean: params.omega0,
+            idle: 0.0,
         }
     }
 
     /// One learning step driven by the demonstration sample `y` (any units).
     #[inline]
     pub fn learn(&mut self, y: f64, dt: f64) {
+        if self.idle > 0.0 {
+            if self.idle >= RESTART_AFTER * TAU / self.omega_band() {
+                self.restart();
+            }
+            self.idle = 0.0;
+        }
         let u = self.norm.push(y);
         self.detrend.push(y);
         let x = y - self.detrend.mean(self.detrend_len);
@@ -253,8 +265,35 @@ impl Robust {
         self.track(dt);
     }
 
+    /// After a gap in the input (a replay, or a demonstration that stopped): the windows of the
+    /// period supervisor and of the phase detector held a signal that does not continue into
+    /// the new one, so they start afresh; Ω, the loop's reference and the phase run on, and the
+    /// system locks again once the supervisor has a period and agrees with it (or re-seeds to a
+    /// new tempo). Fitting the new samples into the old windows made the loop measure the gap's
+    /// phase step as a frequency error: Ω swung by up to 60 % after resuming and was still 1.3 %
+    /// off 15 s later on a hand-like figure-8, while the lock held.
+    fn restart(&mut self) {
+        self.supervisor.reset();
+        if let Oscillator::Pll {
+            demod,
+            reference,
+            rate,
+        } = &mut self.osc
+        {
+            demod.restart(*reference * self.idle);
+            *rate = 0.0;
+        }
+        self.locked = false;
+        self.agreeing = 0;
+        self.failing = 0;
+        self.pending = None;
+        self.reference = None;
+        self.period = None;
+    }
+
     /// One step without input: the oscillator and the phase run free at Ω.
     pub fn free_run(&mut self, dt: f64) {
+        self.idle += dt;
         if let Oscillator::Fourier(f) = &mut self.osc {
             f.free_run(dt);
         }

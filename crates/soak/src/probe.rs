@@ -1,0 +1,200 @@
+//! The bare timer probe: a thread that only sleeps to the daemon loop's absolute deadlines, with
+//! the daemon's scheduling, so that a run can tell what the host did to any sleeper (this
+//! machine's host stops both vCPUs for up to 110 ms) from what the daemon's loop did itself.
+//!
+//! It uses the daemon's own pieces — [`Schedule`] (the grid `k · period + offset` on
+//! CLOCK_MONOTONIC, which every process shares, and the overrun policy), [`rt::wait_until`]
+//! (sleep, then spin the last `spin`), [`rt::make_realtime`] (SCHED_FIFO, mlockall, 1 ns timer
+//! slack) and [`LoopStats`] — so the two are measured by the same arithmetic. It does nothing
+//! else: no sockets, no allocation in its loop.
+//!
+//! After each wake-up it also runs a fixed, pure computation (no system call, no memory beyond
+//! a few registers) calibrated at its start to take [`WORK_NS`] of CPU time, and measures that
+//! CPU time with the clock the daemon's loop uses for its own work. The kernel of this machine
+//! charges interrupt time and the host's short stops of a vCPU to whichever thread was running
+//! (no IRQ time accounting; the nested host's steal time is not reported), so a fixed workload's
+//! CPU time has a tail that is the host's, not the code's: its p99.9 minus its p50 is the
+//! inflation any tick of that length sees in the same run.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::thread::JoinHandle;
+
+use rhythm_daemon::controller::Settings;
+use rhythm_daemon::runtime::Timing;
+use rhythm_daemon::schedule::Schedule;
+use rhythm_daemon::status::{LoopStats, LoopSummary};
+use rhythm_daemon::{DaemonConfig, rt};
+
+/// The loop timing of a daemon with `config` whose learner ticks every `dt` seconds: exactly
+/// what `Daemon::spawn` gives its loop thread.
+pub fn daemon_timing(config: &DaemonConfig, dt: f64) -> Timing {
+    let settings = Settings::new(config, dt);
+    Timing {
+        period_ns: settings.period_ns,
+        offset_ns: config.timing.offset_us * 1000,
+        spin_ns: config.timing.spin_us * 1000,
+        fifo_priority: config.timing.fifo_priority,
+        mlock: config.timing.mlock,
+    }
+}
+
+/// CPU time of the probe's fixed workload per wake-up (ns): about the daemon's tick's median
+/// CPU time on this machine (`rhythm soak` reports both), so that the two are exposed alike.
+pub const WORK_NS: u64 = 60_000;
+
+/// A dependent chain of `n` square roots: pure CPU work the optimiser cannot drop or shorten.
+fn workload(n: u64) -> f64 {
+    let mut x = 1.5_f64;
+    for i in 0..n {
+        x = std::hint::black_box(x * 1.000_000_1 + i as f64 * 1e-12).sqrt() + 0.5;
+    }
+    x
+}
+
+/// CPU time of `workload(n)` (ns), the median of `trials` runs.
+fn median_cpu_ns(n: u64, trials: usize) -> u64 {
+    let mut times: Vec<u64> = (0..trials)
+        .map(|_| {
+            let start = rt::thread_cpu_ns();
+            std::hint::black_box(workload(n));
+            rt::thread_cpu_ns().saturating_sub(start)
+        })
+        .collect();
+    times.sort_unstable();
+    times[times.len() / 2]
+}
+
+/// The number of steps of [`workload`] that takes `target_ns` of CPU time here, at least 1.
+fn calibrate(target_ns: u64) -> u64 {
+    let n = 10_000;
+    let per_step = median_cpu_ns(n, 21).max(1) as f64 / n as f64;
+    ((target_ns as f64 / per_step) as u64).max(1)
+}
+
+/// What the probe saw.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ProbeReport {
+    /// Wake-ups, overruns, missed deadlines, and the percentiles of lateness and period error
+    /// (ns); `exec` and `exec_cpu`: wall and CPU time of the fixed workload (see the module).
+    pub timing: LoopSummary,
+    /// Steps of the fixed workload per wake-up, calibrated to [`WORK_NS`].
+    pub work_steps: u64,
+    /// Whether SCHED_FIFO was granted.
+    pub fifo: bool,
+    /// Whether mlockall was granted (false when not asked for).
+    pub mlock: bool,
+}
+
+impl ProbeReport {
+    /// Missed deadlines as a fraction of all deadlines (wake-ups + missed).
+    pub fn missed_fraction(&self) -> f64 {
+        let all = self.timing.ticks + self.timing.missed;
+        if all == 0 {
+            0.0
+        } else {
+            self.timing.missed as f64 / all as f64
+        }
+    }
+}
+
+/// A running probe; [`stop`](Probe::stop) ends it and returns what it saw.
+#[derive(Debug)]
+pub struct Probe {
+    stop: Arc<AtomicBool>,
+    thread: JoinHandle<ProbeReport>,
+}
+
+impl Probe {
+    /// Starts the probe on its own thread (`rhythm-probe`) with `timing`.
+    pub fn start(timing: Timing) -> std::io::Result<Probe> {
+        let stop = Arc::new(AtomicBool::new(false));
+        let flag = stop.clone();
+        let thread = std::thread::Builder::new()
+            .name("rhythm-probe".into())
+            .spawn(move || run(timing, &flag))?;
+        Ok(Probe { stop, thread })
+    }
+
+    /// Stops the probe at its next wake-up and returns its figures.
+    pub fn stop(self) -> ProbeReport {
+        self.stop.store(true, Ordering::Relaxed);
+        self.thread.join().unwrap_or(ProbeReport {
+            timing: LoopSummary::default(),
+            work_steps: 0,
+            fifo: false,
+            mlock: false,
+        })
+    }
+}
+
+fn run(timing: Timing, stop: &AtomicBool) -> ProbeReport {
+    let granted = rt::make_realtime(timing.fifo_priority, timing.mlock);
+    let work_steps = calibrate(WORK_NS);
+    let mut stats = LoopStats::new(timing.period_ns);
+    let mut schedule = Schedule::new(timing.period_ns, timing.offset_ns, rt::monotonic_ns());
+    while !stop.load(Ordering::Relaxed) {
+        let now = rt::wait_until(schedule.deadline(), timing.spin_ns);
+        let wake = schedule.wake(now);
+        stats.wake(&wake);
+        let cpu = rt::thread_cpu_ns();
+        std::hint::black_box(workload(work_steps));
+        stats.work(
+            rt::monotonic_ns().saturating_sub(now),
+            rt::thread_cpu_ns().saturating_sub(cpu),
+        );
+    }
+    ProbeReport {
+        timing: stats.summary(),
+        work_steps,
+        fifo: matches!(granted.fifo, Some(Ok(_))),
+        mlock: matches!(granted.mlock, Some(Ok(()))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_probe_takes_the_daemon_s_grid_and_counts_its_wake_ups() {
+        let config = DaemonConfig::default();
+        let timing = daemon_timing(&config, 0.01);
+        assert_eq!(timing.period_ns, 10_000_000);
+        assert_eq!(timing.offset_ns, config.timing.offset_us * 1000);
+        // A short, unprivileged probe (no FIFO, no mlock) on a 1 ms grid: it wakes, and every
+        // deadline is either a wake-up or a missed tick.
+        let probe = Probe::start(Timing {
+            period_ns: 1_000_000,
+            offset_ns: 0,
+            fifo_priority: 0,
+            mlock: false,
+            ..timing
+        })
+        .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(30));
+        let report = probe.stop();
+        assert!(report.timing.ticks >= 1, "{report:?}");
+        assert_eq!(report.timing.lateness.count, report.timing.ticks);
+        assert!(!report.fifo && !report.mlock);
+        assert!((0.0..1.0).contains(&report.missed_fraction()));
+        assert_eq!(report.timing.exec_cpu.count, report.timing.ticks);
+    }
+
+    #[test]
+    fn the_workload_is_calibrated_to_its_cpu_time() {
+        let n = calibrate(WORK_NS);
+        let measured = median_cpu_ns(n, 11) as f64;
+        // Generous: this machine's host may stop a vCPU in any of the trials.
+        assert!(
+            (0.5..2.0).contains(&(measured / WORK_NS as f64)),
+            "{n} steps took {measured} ns"
+        );
+        // Twice the steps, about twice the time: the chain is not optimised away.
+        let double = median_cpu_ns(2 * n, 11) as f64;
+        assert!(
+            (1.5..2.6).contains(&(double / measured)),
+            "{double} vs {measured}"
+        );
+    }
+}

@@ -14,7 +14,7 @@
 //!   takes a report. No socket, no clock, no allocation after construction.
 //! * [`servo`] (one joint's PID and plant, and the integrator), [`interp`] (targets to
 //!   reference), [`faults`] (seeded drop, delay, duplicate, reorder; pause and push schedules),
-//!   [`histogram`] (fixed-memory lateness percentiles), [`report`] (the statistics as JSON).
+//!   [`report`] (the statistics as JSON); lateness percentiles in `rhythm_histogram`.
 //! * [`runtime`]: the socket, the real (or an injected) [`runtime::Clock`], the 1 kHz loop on
 //!   absolute deadlines with catch-up after pauses, and the command server.
 //! * [`config`]: `config/sim.toml` and `--set` overrides.
@@ -46,7 +46,6 @@
 
 pub mod config;
 pub mod faults;
-pub mod histogram;
 pub mod interp;
 pub mod report;
 pub mod runtime;

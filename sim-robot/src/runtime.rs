@@ -58,11 +58,11 @@ use tracing::{info, warn};
 
 use crate::config::{ConfigError, SimConfig};
 use crate::faults::{FaultInjector, PauseSchedule, PushSchedule};
-use crate::histogram::Histogram;
 use crate::report::{FaultNames, Injected, LoopReport, Rejected, Report, Rounded, Scheduling};
 use crate::simulator::{Phase, SimError, Simulator};
 use crate::sys;
 use crate::time::{STEP, STEP_NS, SimTime};
+use rhythm_histogram::Histogram;
 
 /// Capacity of each fault injector's queue.
 const INJECTOR_CAPACITY: usize = 256;

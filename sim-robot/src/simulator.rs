@@ -343,8 +343,9 @@ pub struct Simulator {
     sequences: Sequences,
     /// The last applied target's sequence and clamped positions, for backward differences.
     last_applied: Option<(u64, [f64; JOINT_COUNT])>,
-    /// The last applied target's sequence and positions as sent, to judge the sender's steps.
-    last_sent: Option<(u64, [f64; JOINT_COUNT])>,
+    /// The last applied target's sequence, time stamp and positions as sent, to judge the
+    /// sender's steps.
+    last_sent: Option<(u64, u64, [f64; JOINT_COUNT])>,
     pushes: [Option<ActivePush>; JOINT_COUNT],
     faults: FaultFlags,
     /// Status bits that mean "since the previous report".
@@ -533,14 +534,16 @@ impl Simulator {
         let clamp = self
             .model
             .clamp_step(&from_positions, &mut positions, self.period_s);
-        // The sender's step: from its previous applied target, over the periods between them,
-        // while the reference follows the stream; from where the reference is when it awaits a
-        // first target or has braked to a hold (a sender resuming after a gap starts from the
-        // joints it measures).
-        let following = matches!(self.phase, Phase::Following | Phase::Extrapolating);
+        // The sender's step: from its previous applied target, over the periods between them (a
+        // target lost on the way, or a hold the reference braked to because targets were lost,
+        // is the link's doing, not the sender's); from where the reference holds when it awaits
+        // a first target (after a start or a reset).
         let beyond_step = match self.last_sent {
-            Some((seq, previous)) if following => {
-                let periods = targets.sequence.saturating_sub(seq).max(1) as f64;
+            Some((seq, time_ns, previous)) if self.phase != Phase::Awaiting => {
+                // Over the periods between their sequences, or the time between their stamps
+                // when the sender paused between them.
+                let stamped = targets.time_ns.saturating_sub(time_ns) as f64 * 1e-9 / self.period_s;
+                let periods = (targets.sequence.saturating_sub(seq).max(1) as f64).max(stamped);
                 (0..JOINT_COUNT).any(|i| {
                     let reach = self.model.joint(i).limits.velocity_max * periods * self.period_s;
                     (targets.positions[i] - previous[i]).abs() > reach * (1.0 + 1e-9)
@@ -607,7 +610,7 @@ impl Simulator {
         self.segment_start = self.time;
         self.last_arrival = Some(arrival);
         self.last_applied = Some((targets.sequence, positions));
-        self.last_sent = Some((targets.sequence, targets.positions));
+        self.last_sent = Some((targets.sequence, targets.time_ns, targets.positions));
         self.phase = Phase::Following;
         TargetOutcome::Applied { clamped }
     }

@@ -6,8 +6,8 @@ use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Duration;
 
+use rhythm_histogram::Histogram;
 use rhythm_robot::RobotModel;
-use rhythm_sim::histogram::Histogram;
 use rhythm_sim::{FaultInjector, FaultProfile, SimParams, Simulator};
 use rhythm_wire::{JointState, JointTargets, MAX_DATAGRAM, Message};
 

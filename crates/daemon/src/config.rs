@@ -282,6 +282,10 @@ pub struct RobotConfig {
     pub model: PathBuf,
     /// A joint state older than this (ms) means the link is lost.
     pub timeout_ms: f64,
+    /// The joint server's hold timeout (ms): after a gap this long in the targets (the loop was
+    /// paused) the arm has braked to a hold, so the targets restart from the first joint state
+    /// measured after it rather than continue from where they were.
+    pub hold_after_ms: f64,
     /// Send the shaped velocities with the targets (velocity feed-forward).
     pub send_velocities: bool,
     /// Fraction of each joint's velocity limit held in reserve: targets are shaped to
@@ -298,6 +302,7 @@ impl Default for RobotConfig {
         Self {
             model: PathBuf::new(),
             timeout_ms: 100.0,
+            hold_after_ms: 30.0,
             send_velocities: true,
             velocity_margin: 0.2,
             position_margin: 0.01,
@@ -555,6 +560,7 @@ impl DaemonConfig {
             return Err(invalid("control.timeout_ms", "must be > 0"));
         }
         positive("robot.timeout_ms", self.robot.timeout_ms)?;
+        positive("robot.hold_after_ms", self.robot.hold_after_ms)?;
         let m = self.robot.velocity_margin;
         if !(m.is_finite() && (0.0..0.5).contains(&m)) {
             return Err(invalid(

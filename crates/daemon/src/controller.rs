@@ -28,10 +28,10 @@ use rhythm_robot::{JOINT_COUNT, RobotModel, TargetShaper};
 use rhythm_wire::{FaultFlags, InputSample, JointState, JointTargets, Mode, Modulation, ReplyCode};
 
 use crate::config::{DaemonConfig, MAX_DOF};
-use crate::histogram::Histogram;
 use crate::input::{Inputs, Presence};
 use crate::mapping::Mapping;
 use crate::schedule::Wake;
+use rhythm_histogram::Histogram;
 
 /// A normalised demonstration value beyond this is a broken reading: the tick gets no
 /// demonstration.
@@ -46,6 +46,8 @@ pub struct Settings {
     pub delay_ns: u64,
     /// A joint state older than this means the link is lost (ns).
     pub robot_timeout_ns: u64,
+    /// After a gap this long in the targets the arm has braked to a hold (ns).
+    pub robot_hold_ns: u64,
     /// Most learner ticks run in one loop tick.
     pub catch_up_max: u32,
     /// Learning ticks between checkpoints.
@@ -67,6 +69,7 @@ impl Settings {
             period_ns: (dt * 1e9).round() as u64,
             delay_ns: (config.input.delay_ms * 1e6).round() as u64,
             robot_timeout_ns: (config.robot.timeout_ms * 1e6).round() as u64,
+            robot_hold_ns: (config.robot.hold_after_ms * 1e6).round() as u64,
             catch_up_max: config.timing.catch_up_max,
             checkpoint_ticks: ((config.store.checkpoint_interval_s / dt).round() as u64).max(1),
             send_velocities: config.robot.send_velocities,
@@ -233,9 +236,9 @@ pub struct CoreStatus {
     /// Input counters.
     pub input: crate::input::InputCounters,
     /// Joint tracking error: |measured − applied target| over the driven joints (µrad).
-    pub tracking_joint_urad: crate::histogram::Percentiles,
+    pub tracking_joint_urad: rhythm_histogram::Percentiles,
     /// Task space: hand distance measured − applied target (µm).
-    pub tracking_hand_um: crate::histogram::Percentiles,
+    pub tracking_hand_um: rhythm_histogram::Percentiles,
 }
 
 /// Result of a command applied at a tick boundary.
@@ -282,6 +285,10 @@ pub struct Controller {
     link: LinkState,
     joint_state: Option<(u64, JointState)>,
     resync: bool,
+    /// When the last target was shaped (the wake-up's time, ns).
+    last_target_at: Option<u64>,
+    /// After a gap in the targets: no target until a joint state that arrived after this time.
+    resync_after: Option<u64>,
     next_learner: Option<u64>,
     n_dof: usize,
     demo: [f64; MAX_DOF],
@@ -355,6 +362,8 @@ impl Controller {
             link: LinkState::Waiting,
             joint_state: None,
             resync: false,
+            last_target_at: None,
+            resync_after: None,
             next_learner: None,
             n_dof,
             demo: [0.0; MAX_DOF],
@@ -574,6 +583,18 @@ impl Controller {
 
     /// One loop tick at `wake.tick_time`; see the module documentation.
     pub fn tick(&mut self, wake: &Wake) -> TickOutput {
+        // The wake-up's own time: the deadline it slept for plus its lateness.
+        let now = wake.tick_time - wake.missed * self.settings.period_ns + wake.lateness;
+        // A gap in the targets that the joint server may have taken for the end of the stream:
+        // within 5 ms of its hold timeout (the targets' transit jitter and its 1 ms tick add to
+        // the gap it sees), it may have braked to a hold.
+        let braking_gap = self.settings.robot_hold_ns.saturating_sub(5_000_000);
+        if let Some(at) = self.last_target_at
+            && self.resync_after.is_none()
+            && now.saturating_sub(at) > braking_gap
+        {
+            self.resync_after = Some(now);
+        }
         self.update_link(wake.tick_time);
         self.set_learner_measured();
         let steps = self.catch_up(wake.tick_time);
@@ -586,7 +607,11 @@ impl Controller {
         };
         let targets = match self.link {
             LinkState::Waiting => None,
-            LinkState::Up | LinkState::Lost => Some(self.shape(wake.tick_time)),
+            _ if self.resync_after.is_some() => None,
+            LinkState::Up | LinkState::Lost => {
+                self.last_target_at = Some(now);
+                Some(self.shape(wake.tick_time))
+            }
         };
         TickOutput {
             targets,
@@ -665,8 +690,15 @@ impl Controller {
             .as_ref()
             .is_some_and(|(_, s)| !s.faults.is_empty());
         let came_up = state == LinkState::Up && self.link != LinkState::Up;
+        let after_gap = self.resync_after.is_some_and(|t| {
+            state == LinkState::Up && self.joint_state.as_ref().is_some_and(|(a, _)| *a > t)
+        });
+        if after_gap {
+            self.resync_after = None;
+        }
         if let Some((_, s)) = &self.joint_state
             && (came_up
+                || after_gap
                 || (faulted && state == LinkState::Up)
                 || (self.resync && state == LinkState::Up))
         {

@@ -77,7 +77,6 @@ pub mod config;
 pub mod control;
 pub mod controller;
 pub mod daemon;
-pub mod histogram;
 pub mod input;
 pub mod mapping;
 pub mod record;

@@ -87,6 +87,19 @@ impl RealTime {
     }
 }
 
+/// Keeps freed memory in the process: glibc's malloc neither trims the heap nor serves large
+/// blocks with their own mappings, so no thread of the process unmaps memory. An unmapping
+/// interrupts every core running the process (a TLB shootdown), the loop thread's too, and on
+/// this nested VM such an interrupt costs a tick 100–400 µs of CPU time.
+fn keep_heap() {
+    #[cfg(target_env = "gnu")]
+    // SAFETY: mallopt takes two integers; an option it does not know is refused (returns 0).
+    unsafe {
+        libc::mallopt(libc::M_TRIM_THRESHOLD, -1);
+        libc::mallopt(libc::M_MMAP_MAX, 0);
+    }
+}
+
 /// Asks for SCHED_FIFO at `priority` (0: don't) for the calling thread and `mlockall` for the
 /// process, and sets the calling thread's timer slack to 1 ns (which matters where FIFO is
 /// refused: normal threads' sleeps are otherwise rounded by 50 µs).
@@ -108,6 +121,7 @@ pub fn make_realtime(priority: i32, mlock: bool) -> RealTime {
         // SAFETY: mlockall takes flags only.
         let rc = unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) };
         if rc == 0 {
+            keep_heap();
             Ok(())
         } else {
             Err(io::Error::last_os_error())

@@ -5,7 +5,7 @@ use rhythm_wire::{DecodeError, ErrorCategory};
 use serde_json::{Value, json};
 
 use crate::controller::{CoreStatus, mode_str};
-use crate::histogram::{Histogram, Percentiles};
+use rhythm_histogram::{Histogram, Percentiles};
 
 /// What the numbers of a port in the status JSON are, in order (`refused` is the sum of every
 /// refusal class; the classes are logged).

@@ -19,10 +19,10 @@ use std::time::{Duration, Instant};
 use criterion::{Criterion, criterion_group};
 use rand::{Rng, SeedableRng};
 use rhythm_daemon::controller::{Controller, Settings};
-use rhythm_daemon::histogram::Histogram;
 use rhythm_daemon::runtime::{LoopShell, ShellParts};
 use rhythm_daemon::schedule::Wake;
 use rhythm_daemon::{Daemon, DaemonConfig, Options, Snapshot, rt};
+use rhythm_histogram::Histogram;
 use rhythm_learner::{Learner, LearnerParams};
 use rhythm_robot::{JOINT_COUNT, RobotModel};
 use rhythm_wire::{

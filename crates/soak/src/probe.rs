@@ -5,17 +5,22 @@
 //! It uses the daemon's own pieces — [`Schedule`] (the grid `k · period + offset` on
 //! CLOCK_MONOTONIC, which every process shares, and the overrun policy), [`rt::wait_until`]
 //! (sleep, then spin the last `spin`), [`rt::make_realtime`] (SCHED_FIFO, mlockall, 1 ns timer
-//! slack) and [`LoopStats`] — so the two are measured by the same arithmetic. It does nothing
-//! else: no sockets, no allocation in its loop.
+//! slack) and [`LoopStats`] — so the two are measured by the same arithmetic. It allocates
+//! nothing in its loop.
 //!
-//! After each wake-up it also runs a fixed, pure computation (no system call, no memory beyond
-//! a few registers) calibrated at its start to take [`WORK_NS`] of CPU time, and measures that
-//! CPU time with the clock the daemon's loop uses for its own work. The kernel of this machine
-//! charges interrupt time and the host's short stops of a vCPU to whichever thread was running
-//! (no IRQ time accounting; the nested host's steal time is not reported), so a fixed workload's
-//! CPU time has a tail that is the host's, not the code's: its p99.9 minus its p50 is the
-//! inflation any tick of that length sees in the same run.
+//! After each wake-up it also runs a fixed workload shaped like the daemon's tick, and measures
+//! its CPU time with the clock the daemon's loop uses for its own work: the tick's system calls
+//! (a 160-byte datagram sent to its own loopback socket, read back, and one more read that finds
+//! the socket empty) and a pure computation (a chain of square roots) making up the rest of
+//! [`WORK_NS`], calibrated at its start. The kernel of this machine charges interrupt time, the
+//! deferred work run on the way out of a system call and the host's short stops of a vCPU to
+//! whichever thread was running (no IRQ time accounting; the nested host's steal time is not
+//! reported), so a fixed workload's CPU time has a tail that is the host's, not the code's: its
+//! p99.9 minus its p50 is the inflation a tick of that shape sees in the same run. (A pure
+//! computation alone under-reads it: over 60-s soaks its p99.9 rose 30–200 µs above its p50
+//! while the daemon's rose 200–350 µs, in stalls of 100–400 µs that fell in any part of a tick.)
 
+use std::net::{SocketAddr, UdpSocket};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::thread::JoinHandle;
@@ -42,6 +47,36 @@ pub fn daemon_timing(config: &DaemonConfig, dt: f64) -> Timing {
 /// CPU time of the probe's fixed workload per wake-up (ns): about the daemon's tick's median
 /// CPU time on this machine (`rhythm soak` reports both), so that the two are exposed alike.
 pub const WORK_NS: u64 = 60_000;
+
+/// The system-call half of the workload: the daemon's tick sends one datagram and drains its
+/// sockets until they are empty.
+#[derive(Debug)]
+struct Io {
+    socket: UdpSocket,
+    to: SocketAddr,
+    out: [u8; 160],
+    buf: [u8; 256],
+}
+
+impl Io {
+    fn new() -> std::io::Result<Io> {
+        let socket = UdpSocket::bind("127.0.0.1:0")?;
+        socket.set_nonblocking(true)?;
+        let to = socket.local_addr()?;
+        Ok(Io {
+            socket,
+            to,
+            out: [0x5a; 160],
+            buf: [0; 256],
+        })
+    }
+
+    /// Sends one datagram to itself and reads until the socket is empty.
+    fn round(&mut self) {
+        let _ = self.socket.send_to(&self.out, self.to);
+        while self.socket.recv(&mut self.buf).is_ok() {}
+    }
+}
 
 /// A dependent chain of `n` square roots: pure CPU work the optimiser cannot drop or shorten.
 fn workload(n: u64) -> f64 {
@@ -72,13 +107,27 @@ fn calibrate(target_ns: u64) -> u64 {
     ((target_ns as f64 / per_step) as u64).max(1)
 }
 
+/// CPU time of one [`Io::round`] (ns), the median of `trials`.
+fn io_cpu_ns(io: &mut Io, trials: usize) -> u64 {
+    let mut times: Vec<u64> = (0..trials)
+        .map(|_| {
+            let start = rt::thread_cpu_ns();
+            io.round();
+            rt::thread_cpu_ns().saturating_sub(start)
+        })
+        .collect();
+    times.sort_unstable();
+    times[times.len() / 2]
+}
+
 /// What the probe saw.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ProbeReport {
     /// Wake-ups, overruns, missed deadlines, and the percentiles of lateness and period error
     /// (ns); `exec` and `exec_cpu`: wall and CPU time of the fixed workload (see the module).
     pub timing: LoopSummary,
-    /// Steps of the fixed workload per wake-up, calibrated to [`WORK_NS`].
+    /// Steps of the workload's computation per wake-up, calibrated so that with its system calls
+    /// it takes about [`WORK_NS`].
     pub work_steps: u64,
     /// Whether SCHED_FIFO was granted.
     pub fifo: bool,
@@ -110,9 +159,10 @@ impl Probe {
     pub fn start(timing: Timing) -> std::io::Result<Probe> {
         let stop = Arc::new(AtomicBool::new(false));
         let flag = stop.clone();
+        let io = Io::new()?;
         let thread = std::thread::Builder::new()
             .name("rhythm-probe".into())
-            .spawn(move || run(timing, &flag))?;
+            .spawn(move || run(timing, io, &flag))?;
         Ok(Probe { stop, thread })
     }
 
@@ -128,9 +178,10 @@ impl Probe {
     }
 }
 
-fn run(timing: Timing, stop: &AtomicBool) -> ProbeReport {
+fn run(timing: Timing, mut io: Io, stop: &AtomicBool) -> ProbeReport {
     let granted = rt::make_realtime(timing.fifo_priority, timing.mlock);
-    let work_steps = calibrate(WORK_NS);
+    let io_ns = io_cpu_ns(&mut io, 21);
+    let work_steps = calibrate(WORK_NS.saturating_sub(io_ns));
     let mut stats = LoopStats::new(timing.period_ns);
     let mut schedule = Schedule::new(timing.period_ns, timing.offset_ns, rt::monotonic_ns());
     while !stop.load(Ordering::Relaxed) {
@@ -138,6 +189,7 @@ fn run(timing: Timing, stop: &AtomicBool) -> ProbeReport {
         let wake = schedule.wake(now);
         stats.wake(&wake);
         let cpu = rt::thread_cpu_ns();
+        io.round();
         std::hint::black_box(workload(work_steps));
         stats.work(
             rt::monotonic_ns().saturating_sub(now),
@@ -179,6 +231,15 @@ mod tests {
         assert!(!report.fifo && !report.mlock);
         assert!((0.0..1.0).contains(&report.missed_fraction()));
         assert_eq!(report.timing.exec_cpu.count, report.timing.ticks);
+    }
+
+    #[test]
+    fn the_workload_s_system_calls_send_and_drain_one_datagram() {
+        let mut io = Io::new().unwrap();
+        io.round();
+        // The datagram was read back: the socket is empty.
+        assert!(io.socket.recv(&mut io.buf).is_err());
+        assert!(io_cpu_ns(&mut io, 5) < WORK_NS * 10);
     }
 
     #[test]

@@ -341,7 +341,7 @@ fn loop_figures(status: &Value) -> LoopFigures {
 
 fn probe_figures(p: &ProbeReport) -> ProbeFigures {
     let t = &p.timing;
-    let five = |q: &rhythm_daemon::histogram::Percentiles| {
+    let five = |q: &rhythm_histogram::Percentiles| {
         [us(q.p50), us(q.p90), us(q.p99), us(q.p999), us(q.max)]
     };
     ProbeFigures {
@@ -543,8 +543,8 @@ fn short(x: f64) -> String {
 mod tests {
     use super::*;
     use crate::profile::PROFILES;
-    use rhythm_daemon::histogram::Percentiles;
     use rhythm_daemon::status::LoopSummary;
+    use rhythm_histogram::Percentiles;
     use serde_json::json;
 
     fn status() -> Value {

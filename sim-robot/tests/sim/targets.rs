@@ -189,4 +189,21 @@ fn a_target_slowed_by_its_arrival_is_not_a_limit_clamp_but_a_step_beyond_the_lim
     k += 2;
     sim.on_targets(&target(k, two, None), sim.time());
     assert_eq!(sim.stats().targets.clamped_velocity, 1);
+    // A sender that paused for 20 ms between two sequences: its stamps say so.
+    steps(&mut sim, 10);
+    let mut late = two;
+    late[0] += 2.5 * v_max * 0.01;
+    let mut stamped = target(k + 1, late, None);
+    stamped.time_ns += 20_000_000;
+    k += 1;
+    sim.on_targets(&stamped, sim.time());
+    assert_eq!(sim.stats().targets.clamped_velocity, 1);
+    // And a step beyond what its stamps allow is still the sender's.
+    steps(&mut sim, 10);
+    let mut far = late;
+    far[0] += 1.5 * v_max * 0.01;
+    let mut next = target(k + 1, far, None);
+    next.time_ns = stamped.time_ns + 10_000_000;
+    sim.on_targets(&next, sim.time());
+    assert_eq!(sim.stats().targets.clamped_velocity, 2);
 }

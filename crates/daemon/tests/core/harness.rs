@@ -60,9 +60,11 @@ pub struct Bench {
     /// Extra transit time per sample, by sample sequence (jitter).
     pub jitter: fn(u64) -> u64,
     robot_sequence: u64,
-    robot_q: [f64; JOINT_COUNT],
+    pub robot_q: [f64; JOINT_COUNT],
     /// The robot is held where it is: it reports the same posture whatever it is told.
     pub held: bool,
+    /// The robot sends no joint state (its datagrams are late or lost).
+    pub silent_robot: bool,
     last_target: u64,
     pub trace: Trace,
 }
@@ -85,6 +87,7 @@ impl Bench {
             jitter: |_| 0,
             robot_sequence: 0,
             held: false,
+            silent_robot: false,
             last_target: 0,
             trace: Trace::default(),
         }
@@ -124,7 +127,9 @@ impl Bench {
             status: StatusFlags::empty(),
             faults: FaultFlags::empty(),
         };
-        self.controller.on_joint_state(now - 300_000, &state);
+        if !self.silent_robot {
+            self.controller.on_joint_state(now - 300_000, &state);
+        }
         let wake = self.schedule.wake(now);
         let out = self.controller.tick(&wake);
         self.trace.wakes += 1;

@@ -1,19 +1,18 @@
-//! A fixed-memory histogram of durations for the loop's lateness: record without allocating,
-//! read percentiles with a bounded relative error.
+//! A fixed-memory histogram of durations (ns), shared by rhythm's two real-time loops — the
+//! daemon's 100 Hz loop (period, lateness, execution time, tracking) and the simulated arm's 1 kHz
+//! loop (lateness): recording never allocates, percentiles have a bounded relative error.
 //!
-//! Values are nanoseconds (u64). Values below 16 have a bucket each; above, every power of two
-//! is split into 16 equal buckets (log-linear, as HdrHistogram does with one significant hex
-//! digit), so a bucket is never wider than 1/16 of its lower edge: a percentile is reported as
-//! its bucket's upper edge, at most 6.25 % above the true value, and never above the maximum
-//! seen. 976 buckets of 8 bytes cover the whole u64 range.
+//! Values below 16 have a bucket each; above, every power of two is split into 16 equal buckets
+//! (log-linear, like HdrHistogram with one significant hex digit), so a bucket is never wider than
+//! 1/16 of its lower edge. A percentile is reported as its bucket's upper edge capped at the
+//! maximum seen: at most 6.25 % above the true value. 976 buckets of 8 bytes cover the whole u64
+//! range.
 
-/// Sub-buckets per power of two, as a power of two.
 const SUB_BITS: u32 = 4;
 const SUB: usize = 1 << SUB_BITS;
-/// Number of buckets: values 0..16 exactly, then 16 per power of two from 2⁴ to 2⁶³.
 const BUCKETS: usize = SUB + (64 - SUB_BITS as usize) * SUB;
 
-/// A log-linear histogram of u64 values (nanoseconds); see the module documentation.
+/// A log-linear histogram of u64 values; see the module documentation.
 #[derive(Clone, PartialEq, Eq)]
 pub struct Histogram {
     counts: Box<[u64; BUCKETS]>,
@@ -47,7 +46,6 @@ fn bucket_of(value: u64) -> usize {
     SUB + (exponent - SUB_BITS) as usize * SUB + mantissa
 }
 
-/// The largest value that falls into bucket `index`.
 fn upper_edge(index: usize) -> u64 {
     if index < SUB {
         return index as u64;
@@ -55,12 +53,28 @@ fn upper_edge(index: usize) -> u64 {
     let exponent = ((index - SUB) / SUB) as u32 + SUB_BITS;
     let mantissa = ((index - SUB) % SUB) as u64;
     let width = 1u64 << (exponent - SUB_BITS);
-    // The last bucket's upper edge is u64::MAX; the wrapping add gives exactly that.
     ((SUB as u64 + mantissa) << (exponent - SUB_BITS)).wrapping_add(width - 1)
 }
 
+/// Percentiles of a histogram, ns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Percentiles {
+    /// Values recorded.
+    pub count: u64,
+    /// Median.
+    pub p50: u64,
+    /// 90th percentile.
+    pub p90: u64,
+    /// 99th percentile.
+    pub p99: u64,
+    /// 99.9th percentile.
+    pub p999: u64,
+    /// Largest value.
+    pub max: u64,
+}
+
 impl Histogram {
-    /// An empty histogram. Allocates its buckets once, here.
+    /// An empty histogram; its buckets are allocated once, here.
     pub fn new() -> Self {
         Self {
             counts: Box::new([0; BUCKETS]),
@@ -78,7 +92,7 @@ impl Histogram {
         self.sum += u128::from(value);
     }
 
-    /// How many values were recorded.
+    /// Values recorded.
     pub fn count(&self) -> u64 {
         self.total
     }
@@ -97,8 +111,7 @@ impl Histogram {
         }
     }
 
-    /// The value at quantile `q` in [0, 1]: the upper edge of the bucket holding the
-    /// `⌈q·n⌉`-th smallest value, capped at the maximum; 0 if empty.
+    /// The value at quantile `q` in [0, 1] (see the module documentation); 0 if empty.
     pub fn quantile(&self, q: f64) -> u64 {
         if self.total == 0 {
             return 0;
@@ -112,6 +125,38 @@ impl Histogram {
             }
         }
         self.max
+    }
+
+    /// p50, p90, p99, p99.9 and max in one pass over the buckets. Never allocates.
+    pub fn percentiles(&self) -> Percentiles {
+        let mut out = Percentiles {
+            count: self.total,
+            max: self.max,
+            ..Percentiles::default()
+        };
+        if self.total == 0 {
+            return out;
+        }
+        let rank = |q: f64| ((q * self.total as f64).ceil() as u64).max(1);
+        let ranks = [rank(0.5), rank(0.9), rank(0.99), rank(0.999)];
+        let mut values = [self.max; 4];
+        let mut next = 0;
+        let mut seen = 0;
+        for (index, &n) in self.counts.iter().enumerate() {
+            if n == 0 {
+                continue;
+            }
+            seen += n;
+            while next < 4 && seen >= ranks[next] {
+                values[next] = upper_edge(index).min(self.max);
+                next += 1;
+            }
+            if next == 4 {
+                break;
+            }
+        }
+        [out.p50, out.p90, out.p99, out.p999] = values;
+        out
     }
 
     /// Forgets every value.
@@ -162,6 +207,27 @@ mod tests {
         h.clear();
         assert_eq!(h.count(), 0);
         assert_eq!(h.quantile(0.99), 0);
+    }
+
+    #[test]
+    fn percentiles_in_one_pass_agree_with_each_quantile() {
+        let mut h = Histogram::new();
+        assert_eq!(h.percentiles(), Percentiles::default());
+        let mut x = 12_345u64;
+        for _ in 0..5000 {
+            // A 64-bit LCG: values spread over 0..50 ms.
+            x = x
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            h.record((x >> 33) % 50_000_000);
+        }
+        let p = h.percentiles();
+        for (q, got) in [(0.5, p.p50), (0.9, p.p90), (0.99, p.p99), (0.999, p.p999)] {
+            assert_eq!(got, h.quantile(q), "{q}");
+        }
+        assert_eq!((p.count, p.max), (5000, h.max()));
+        h.clear();
+        assert_eq!(h.percentiles(), Percentiles::default());
     }
 
     proptest! {

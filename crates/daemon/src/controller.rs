@@ -18,7 +18,10 @@
 //! **Robot link.** No target is sent before the first `JointState`: the shaper starts from the
 //! measured posture, so the first target is where the arm is. When the link comes back after
 //! being lost, or while the robot reports a latched fault, the shaper is re-seeded from the
-//! measured state, so the targets continue from where the arm really is.
+//! measured state, so the targets continue from where the arm really is. After a gap in the
+//! targets (a pause of the loop) within 5 ms of the joint server's hold timeout, the arm may have
+//! braked to a hold: no target is sent until a joint state arrives after the gap, and the shaper
+//! restarts from it rather than continue a stream the braked arm cannot follow.
 //!
 //! **Modes** switch at a tick boundary: the learner's own switch leaves y, z and Φ where they
 //! are, and the shaper carries the target on from its last command, so no target jumps.

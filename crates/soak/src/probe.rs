@@ -87,37 +87,31 @@ fn workload(n: u64) -> f64 {
     x
 }
 
-/// CPU time of `workload(n)` (ns), the median of `trials` runs.
-fn median_cpu_ns(n: u64, trials: usize) -> u64 {
+/// CPU time of `f` (ns), the median of `trials` runs.
+fn median_cpu_ns(trials: usize, mut f: impl FnMut()) -> u64 {
     let mut times: Vec<u64> = (0..trials)
         .map(|_| {
             let start = rt::thread_cpu_ns();
-            std::hint::black_box(workload(n));
+            f();
             rt::thread_cpu_ns().saturating_sub(start)
         })
         .collect();
     times.sort_unstable();
     times[times.len() / 2]
+}
+
+/// CPU time of `workload(n)` (ns), the median of `trials` runs.
+fn workload_cpu_ns(n: u64, trials: usize) -> u64 {
+    median_cpu_ns(trials, || {
+        std::hint::black_box(workload(n));
+    })
 }
 
 /// The number of steps of [`workload`] that takes `target_ns` of CPU time here, at least 1.
 fn calibrate(target_ns: u64) -> u64 {
     let n = 10_000;
-    let per_step = median_cpu_ns(n, 21).max(1) as f64 / n as f64;
+    let per_step = workload_cpu_ns(n, 21).max(1) as f64 / n as f64;
     ((target_ns as f64 / per_step) as u64).max(1)
-}
-
-/// CPU time of one [`Io::round`] (ns), the median of `trials`.
-fn io_cpu_ns(io: &mut Io, trials: usize) -> u64 {
-    let mut times: Vec<u64> = (0..trials)
-        .map(|_| {
-            let start = rt::thread_cpu_ns();
-            io.round();
-            rt::thread_cpu_ns().saturating_sub(start)
-        })
-        .collect();
-    times.sort_unstable();
-    times[times.len() / 2]
 }
 
 /// What the probe saw.
@@ -180,7 +174,7 @@ impl Probe {
 
 fn run(timing: Timing, mut io: Io, stop: &AtomicBool) -> ProbeReport {
     let granted = rt::make_realtime(timing.fifo_priority, timing.mlock);
-    let io_ns = io_cpu_ns(&mut io, 21);
+    let io_ns = median_cpu_ns(21, || io.round());
     let work_steps = calibrate(WORK_NS.saturating_sub(io_ns));
     let mut stats = LoopStats::new(timing.period_ns);
     let mut schedule = Schedule::new(timing.period_ns, timing.offset_ns, rt::monotonic_ns());
@@ -239,20 +233,20 @@ mod tests {
         io.round();
         // The datagram was read back: the socket is empty.
         assert!(io.socket.recv(&mut io.buf).is_err());
-        assert!(io_cpu_ns(&mut io, 5) < WORK_NS * 10);
+        assert!(median_cpu_ns(5, || io.round()) < WORK_NS * 10);
     }
 
     #[test]
     fn the_workload_is_calibrated_to_its_cpu_time() {
         let n = calibrate(WORK_NS);
-        let measured = median_cpu_ns(n, 11) as f64;
+        let measured = workload_cpu_ns(n, 11) as f64;
         // Generous: this machine's host may stop a vCPU in any of the trials.
         assert!(
             (0.5..2.0).contains(&(measured / WORK_NS as f64)),
             "{n} steps took {measured} ns"
         );
         // Twice the steps, about twice the time: the chain is not optimised away.
-        let double = median_cpu_ns(2 * n, 11) as f64;
+        let double = workload_cpu_ns(2 * n, 11) as f64;
         assert!(
             (1.5..2.6).contains(&(double / measured)),
             "{double} vs {measured}"

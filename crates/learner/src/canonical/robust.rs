@@ -478,30 +478,27 @@ impl Robust {
                 1.0 / k as f64
             }
             (
-                Verdict::Divide(k),
+                Verdict::Divide(_) | Verdict::Multiply(_),
                 Oscillator::Pll {
                     reference,
                     demod,
                     rate,
                 },
             ) => {
-                *reference /= k as f64;
                 *rate = 0.0;
                 demod.reseeded();
-                k as f64
-            }
-            (
-                Verdict::Multiply(k),
-                Oscillator::Pll {
-                    reference,
-                    demod,
-                    rate,
-                },
-            ) => {
-                *reference *= k as f64;
-                *rate = 0.0;
-                demod.reseeded();
-                1.0 / k as f64
+                // The returned factor maps ω to ω / factor.
+                match correction {
+                    Verdict::Divide(k) => {
+                        *reference /= k as f64;
+                        k as f64
+                    }
+                    Verdict::Multiply(k) => {
+                        *reference *= k as f64;
+                        1.0 / k as f64
+                    }
+                    _ => unreachable!("matched above"),
+                }
             }
             (Verdict::Reseed(omega), Oscillator::Fourier(f)) => {
                 f.set_omega(omega);

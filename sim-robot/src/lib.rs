@@ -15,6 +15,7 @@
 //! * [`servo`] (one joint's PID and plant, and the integrator), [`interp`] (targets to
 //!   reference), [`faults`] (seeded drop, delay, duplicate, reorder; pause and push schedules),
 //!   [`report`] (the statistics as JSON); lateness percentiles in `rhythm_histogram`.
+//! * [`session`]: which sender's targets are followed (one at a time).
 //! * [`runtime`]: the socket, the real (or an injected) [`runtime::Clock`], the 1 kHz loop on
 //!   absolute deadlines with catch-up after pauses, and the command server.
 //! * [`config`]: `config/sim.toml` and `--set` overrides.
@@ -50,6 +51,7 @@ pub mod interp;
 pub mod report;
 pub mod runtime;
 pub mod servo;
+pub mod session;
 pub mod simulator;
 pub mod sys;
 pub mod time;
@@ -59,5 +61,6 @@ pub use faults::{FaultInjector, FaultProfile, PushSpec};
 pub use interp::Interpolation;
 pub use report::Report;
 pub use runtime::{Clock, MonotonicClock, Pacer, Runtime, RuntimeError};
-pub use simulator::{Phase, SimError, SimParams, SimStats, Simulator, TargetOutcome};
+pub use session::{Admission, Senders};
+pub use simulator::{Phase, SESSION_JUMP, SimError, SimParams, SimStats, Simulator, TargetOutcome};
 pub use time::SimTime;

@@ -68,8 +68,11 @@ pub struct Rejected {
     pub auth: u64,
     /// A value out of range.
     pub value: u64,
-    /// Targets from an address other than the peer.
+    /// Targets from an address the peer setting does not admit.
     pub wrong_peer: u64,
+    /// Targets from an admitted address while another sender was followed (heard from within
+    /// the hold timeout).
+    pub other_sender: u64,
     /// Valid datagrams of a kind the simulator does not take (InputSample, JointState, Reply).
     pub wrong_kind: u64,
     /// Commands from a host that may not command, or with a replayed counter.
@@ -278,6 +281,7 @@ mod tests {
                 auth: big,
                 value: big,
                 wrong_peer: big,
+                other_sender: big,
                 wrong_kind: big,
                 control: big,
             },

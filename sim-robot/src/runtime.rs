@@ -59,6 +59,7 @@ use tracing::{info, warn};
 use crate::config::{ConfigError, SimConfig};
 use crate::faults::{FaultInjector, PauseSchedule, PushSchedule};
 use crate::report::{FaultNames, Injected, LoopReport, Rejected, Report, Rounded, Scheduling};
+use crate::session::{Admission, Senders};
 use crate::simulator::{Phase, SimError, Simulator};
 use crate::sys;
 use crate::time::{STEP, STEP_NS, SimTime};
@@ -258,7 +259,9 @@ pub struct Runtime<C: Clock = MonotonicClock> {
     key: Option<ControlKey>,
     replay: ReplayGuard,
     state_to: Option<SocketAddr>,
-    latest_sender: Option<SocketAddr>,
+    senders: Senders,
+    /// The sender of the last target delivered to the simulator.
+    delivered_from: Option<SocketAddr>,
     state_period: Duration,
     next_state: SimTime,
     lateness: Histogram,
@@ -321,7 +324,11 @@ impl<C: Clock + 'static> Runtime<C> {
             key,
             replay,
             state_to,
-            latest_sender: None,
+            senders: Senders::new(
+                peer,
+                Duration::from_millis(u64::from(config.watchdog.hold_after_ms)),
+            ),
+            delivered_from: None,
             state_period,
             next_state: SimTime::ZERO + state_period,
             lateness: Histogram::new(),
@@ -450,7 +457,11 @@ impl<C: Clock + 'static> Runtime<C> {
         let mut state_due = false;
         for _ in 0..plan.steps {
             let t = self.sim.time();
-            while let Some(((targets, _), due)) = self.targets_in.pop_due(t) {
+            while let Some(((targets, src), due)) = self.targets_in.pop_due(t) {
+                if self.delivered_from != Some(src) {
+                    self.sim.begin_session();
+                    self.delivered_from = Some(src);
+                }
                 let outcome = self.sim.on_targets(&targets, due);
                 if let crate::simulator::TargetOutcome::Applied { clamped: true } = outcome
                     && let Some(suppressed) = self.logs.clamp.allow(wake)
@@ -506,7 +517,7 @@ impl<C: Clock + 'static> Runtime<C> {
     }
 
     fn destination(&self) -> Option<SocketAddr> {
-        self.state_to.or(self.latest_sender)
+        self.state_to.or(self.senders.current())
     }
 
     fn send_state(&mut self, state: &JointState, wake: Duration, buf: &mut [u8]) {
@@ -528,11 +539,6 @@ impl<C: Clock + 'static> Runtime<C> {
         }
     }
 
-    fn is_peer(&self, src: SocketAddr) -> bool {
-        let peer = self.config.network.peer;
-        src.ip() == peer.ip() && (peer.port() == 0 || src.port() == peer.port())
-    }
-
     /// Reads the socket until it is empty or the per-tick limit is reached.
     fn receive(&mut self, arrival: SimTime, wake: Duration, buf: &mut [u8]) {
         for _ in 0..self.config.network.max_datagrams_per_tick {
@@ -549,17 +555,26 @@ impl<C: Clock + 'static> Runtime<C> {
                 }
             };
             match Datagram::decode(&buf[..len], self.key.as_ref()) {
-                Ok(Datagram::JointTargets(targets)) => {
-                    if self.is_peer(src) {
-                        self.latest_sender = Some(src);
-                        self.targets_in.push((targets, src), arrival);
-                    } else {
+                Ok(Datagram::JointTargets(targets)) => match self.senders.admit(src, arrival) {
+                    Admission::Follow => self.targets_in.push((targets, src), arrival),
+                    Admission::NotPeer => {
                         self.counts.rejected.wrong_peer += 1;
                         if let Some(suppressed) = self.logs.wrong_peer.allow(wake) {
                             warn!(%src, suppressed, "JointTargets from a sender other than the peer: dropped");
                         }
                     }
-                }
+                    Admission::OtherSender => {
+                        self.counts.rejected.other_sender += 1;
+                        if let Some(suppressed) = self.logs.wrong_peer.allow(wake) {
+                            warn!(
+                                %src,
+                                followed = ?self.senders.current(),
+                                suppressed,
+                                "JointTargets while another sender is followed: dropped"
+                            );
+                        }
+                    }
+                },
                 Ok(Datagram::Control(control)) => self.serve(control, src, arrival, wake, buf),
                 Ok(_) => self.counts.rejected.wrong_kind += 1,
                 Err(e) => self.reject(e, src, wake),

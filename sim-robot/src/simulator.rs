@@ -13,13 +13,19 @@
 //!
 //! [`Simulator::on_targets`] takes one decoded [`JointTargets`] with its arrival time:
 //!
-//! 1. **Sequence.** A sequence above the last one is new; the skipped sequences are counted as
-//!    dropped. A sequence seen before (within the last 64) is a duplicate; an older one not seen
-//!    before arrived out of order (it was counted as dropped, and is moved from dropped to
-//!    out-of-order). Neither is applied: the reference never goes back to an older target.
-//!    Sequence 1 after a higher one means the sender restarted: a new session (unless this
-//!    session's sequence 1 was seen within the window: then it is a duplicate). Sequence 0
-//!    (which the protocol reserves for "none") is out of order.
+//! 1. **Sequence.** Targets belong to a session of one sender (the runtime calls
+//!    [`Simulator::begin_session`] when it follows another sender). A sequence above the
+//!    newest, by at most [`SESSION_JUMP`], is new; the skipped sequences are counted as dropped.
+//!    A sequence seen before (within the last 64) is a duplicate; an older one not seen before
+//!    arrived out of order (it was counted as dropped, and is moved from dropped to
+//!    out-of-order). Neither is applied: the reference never goes back to an older target. A new
+//!    session starts (counted in `sessions`, and the target is applied) with the first target,
+//!    and when the sender evidently started over: a sequence more than [`SESSION_JUMP`] above
+//!    or below the newest (a jump, or a wrap past 2⁶⁴ − 1), sequence 1 after a higher one (unless
+//!    this session's sequence 1 was seen within the window: then it is a duplicate), or a
+//!    sequence not above the newest after the sender was silent for `hold_after` (a sender that
+//!    restarted its count). Sequence 0 (which the protocol reserves for "none") is out of order.
+//!    Every count saturates: no sequence can overflow, block or crash the bookkeeping.
 //! 2. **Lateness.** `a − t_send` (arrival on our clock minus the sender's `time_ns`) is the
 //!    one-way delay plus an unknown clock offset; relative to the smallest value seen in the
 //!    session it is the target's extra delay. A target more than `late_after` (one period) later
@@ -83,6 +89,11 @@ use crate::time::{DT, STEP, SimTime};
 
 /// How far back duplicate and reorder detection remembers sequences.
 const SEQUENCE_WINDOW: u64 = 64;
+
+/// A sequence more than this far above or below the newest of the session starts a new session:
+/// 1024 targets are 10 s at 100 Hz, far beyond any reordering and twenty times the watchdog's
+/// fault timeout.
+pub const SESSION_JUMP: u64 = 1024;
 
 /// The simulator's behaviour; [`crate::config::SimConfig`] is where it comes from.
 #[derive(Debug, Clone, PartialEq)]
@@ -208,7 +219,9 @@ pub struct TargetStats {
     /// late or lost, a successor early): the reference moves at the limit and gets there later.
     /// The link's doing, not the sender's.
     pub slowed: u64,
-    /// Sender sessions seen (a sequence restarting at 1 starts a new one).
+    /// Sender sessions seen: the first target, a change of sender, and a sender that started
+    /// over (sequence 1 again, a jump beyond [`SESSION_JUMP`], or an old sequence after a
+    /// silence of `hold_after`).
     pub sessions: u64,
 }
 
@@ -315,6 +328,8 @@ struct Sequences {
     seen: u64,
     /// Smallest `arrival − time_ns` of the session (ns).
     min_offset: Option<i128>,
+    /// Arrival of the session's latest target, whatever became of it.
+    last_seen: Option<SimTime>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -508,7 +523,7 @@ impl Simulator {
     /// current time. See the module documentation for what is checked and counted.
     pub fn on_targets(&mut self, targets: &JointTargets, arrival: SimTime) -> TargetOutcome {
         self.stats.targets.received += 1;
-        if let Some(outcome) = self.check_sequence(targets.sequence) {
+        if let Some(outcome) = self.check_sequence(targets.sequence, arrival) {
             return outcome;
         }
         let offset = i128::from(arrival.as_nanos()) - i128::from(targets.time_ns);
@@ -615,33 +630,52 @@ impl Simulator {
         TargetOutcome::Applied { clamped }
     }
 
+    /// Makes the next target the first of a new session: the runtime follows another sender.
+    pub fn begin_session(&mut self) {
+        self.sequences = Sequences::default();
+    }
+
     /// Sequence bookkeeping; `Some` if the target must not be applied.
-    fn check_sequence(&mut self, sequence: u64) -> Option<TargetOutcome> {
+    fn check_sequence(&mut self, sequence: u64, arrival: SimTime) -> Option<TargetOutcome> {
         let s = &mut self.sequences;
         let stats = &mut self.stats.targets;
         if sequence == 0 {
             stats.out_of_order += 1;
             return Some(TargetOutcome::OutOfOrder);
         }
-        let restarted = sequence == 1 && s.newest > 1 && {
-            let age = s.newest - 1;
-            age >= SEQUENCE_WINDOW || s.seen & (1 << age) == 0
+        let silent = s
+            .last_seen
+            .is_some_and(|last| arrival.saturating_since(last) >= self.params.hold_after);
+        s.last_seen = Some(arrival.max(s.last_seen.unwrap_or(arrival)));
+        // How far the sequence lies below the newest; `None` above it.
+        let age = s.newest.checked_sub(sequence);
+        let restarted = match age {
+            None => sequence - s.newest > SESSION_JUMP,
+            Some(age) => {
+                age > SESSION_JUMP
+                    || silent
+                    || (sequence == 1
+                        && age > 0
+                        && (age >= SEQUENCE_WINDOW || s.seen & (1 << age) == 0))
+            }
         };
         if s.newest == 0 || restarted {
-            // The first target, or a sender that restarted its sequence.
+            // The first target, or a sender that started over.
             stats.sessions += 1;
             *s = Sequences {
                 newest: sequence,
                 seen: 1,
                 min_offset: None,
+                last_seen: Some(arrival),
             };
             self.last_applied = None;
             self.last_sent = None;
             return None;
         }
-        if sequence > s.newest {
+        let Some(age) = age else {
+            // New, within SESSION_JUMP of the newest.
             let gap = sequence - s.newest;
-            stats.dropped += gap - 1;
+            stats.dropped = stats.dropped.saturating_add(gap - 1);
             s.seen = if gap >= SEQUENCE_WINDOW {
                 1
             } else {
@@ -649,8 +683,7 @@ impl Simulator {
             };
             s.newest = sequence;
             return None;
-        }
-        let age = s.newest - sequence;
+        };
         if age < SEQUENCE_WINDOW && s.seen & (1 << age) != 0 {
             stats.duplicated += 1;
             return Some(TargetOutcome::Duplicate);

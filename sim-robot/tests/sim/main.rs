@@ -3,6 +3,7 @@
 //! clock. No test asserts wall-clock timing.
 
 mod faults;
+mod sessions;
 mod targets;
 mod tracking;
 mod udp;
@@ -32,11 +33,11 @@ pub fn sim_at(q0: [f64; 8]) -> Simulator {
     .unwrap()
 }
 
-/// A target of sequence `k`, sent at `k · 10 ms`.
+/// A target of sequence `k`, sent at `k · 10 ms` (wrapping).
 pub fn target(k: u64, positions: [f64; 8], velocities: Option<[f64; 8]>) -> JointTargets {
     JointTargets {
         sequence: k,
-        time_ns: k * 10_000_000,
+        time_ns: k.wrapping_mul(10_000_000),
         positions,
         velocities,
     }

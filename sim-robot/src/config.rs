@@ -11,7 +11,7 @@ use std::net::SocketAddr;
 use std::time::Duration;
 
 use rhythm_robot::JOINT_COUNT;
-use rhythm_wire::{ControlKey, Push};
+use rhythm_wire::{ControlKey, IpNet, Push};
 use serde::{Deserialize, Serialize};
 
 use crate::faults::{FaultProfile, PauseSchedule, PushSpec};
@@ -93,10 +93,18 @@ pub struct NetworkConfig {
     pub state_to: String,
     /// States sent per second of simulated time, 1–1000.
     pub state_rate_hz: u32,
-    /// Accept commands from any host; by default only from loopback addresses.
-    pub control_from_any_host: bool,
-    /// Hex key (16–256 bytes) that commands must be signed with; empty: no authentication.
+    /// The networks commands are accepted from (`a.b.c.d/n`, `x::y/n` or an address); by
+    /// default loopback only.
+    pub control_allow: Vec<String>,
+    /// Hex key (16–256 bytes) that commands must be signed with; empty: no authentication
+    /// (unless `control_key_file` is set).
     pub control_key: String,
+    /// A file holding the hex key (surrounding whitespace ignored); empty: none. At most one of
+    /// `control_key` and `control_key_file` may be set.
+    pub control_key_file: String,
+    /// Accept unauthenticated commands from beyond loopback: without it, a `control_allow`
+    /// beyond loopback needs a key.
+    pub insecure: bool,
     /// At most this many datagrams are read per loop wake-up, 1–1024.
     pub max_datagrams_per_tick: u32,
 }
@@ -109,8 +117,10 @@ impl Default for NetworkConfig {
             // The daemon's `daemon.net.joint_state`: it sends no target before it has a state.
             state_to: "127.0.0.1:7302".to_owned(),
             state_rate_hz: 100,
-            control_from_any_host: false,
+            control_allow: vec!["127.0.0.0/8".to_owned(), "::1/128".to_owned()],
             control_key: String::new(),
+            control_key_file: String::new(),
+            insecure: false,
             max_datagrams_per_tick: 64,
         }
     }
@@ -424,7 +434,23 @@ impl SimConfig {
         };
         let n = &self.network;
         self.state_to()?;
-        self.control_key()?;
+        let key = self.control_key()?;
+        let allow = self.control_allow()?;
+        if let Some(beyond) = allow.iter().position(|net| !net.is_loopback())
+            && key.is_none()
+            && !n.insecure
+        {
+            return Err(ConfigError::Invalid {
+                key: "network.control_allow",
+                reason: format!(
+                    "admits `{}`, beyond loopback, but commands are not authenticated: set \
+                     `network.control_key_file` (a file holding a hex key of 16-256 bytes) or \
+                     `network.control_key`, or accept unauthenticated commands from there with \
+                     `network.insecure = true`",
+                    n.control_allow[beyond]
+                ),
+            });
+        }
         if !(1..=1000).contains(&n.state_rate_hz) {
             return invalid("network.state_rate_hz", "must be in 1..=1000");
         }
@@ -527,18 +553,61 @@ impl SimConfig {
         })
     }
 
-    /// `network.control_key` as a key; `None` for no authentication.
+    /// `network.control_key` or the key in `network.control_key_file`; `None` for no
+    /// authentication.
     pub fn control_key(&self) -> Result<Option<ControlKey>, ConfigError> {
-        let text = self.network.control_key.trim();
-        if text.is_empty() {
-            return Ok(None);
-        }
-        ControlKey::from_hex(text)
+        let n = &self.network;
+        let inline = n.control_key.trim();
+        let file = n.control_key_file.trim();
+        let (key, text) = match (inline.is_empty(), file.is_empty()) {
+            (true, true) => return Ok(None),
+            (false, true) => ("network.control_key", inline.to_owned()),
+            (true, false) => (
+                "network.control_key_file",
+                std::fs::read_to_string(file).map_err(|e| ConfigError::Invalid {
+                    key: "network.control_key_file",
+                    reason: format!("cannot read `{file}`: {e}"),
+                })?,
+            ),
+            (false, false) => {
+                return Err(ConfigError::Invalid {
+                    key: "network.control_key",
+                    reason: "and network.control_key_file are both set; set one".to_owned(),
+                });
+            }
+        };
+        ControlKey::from_hex(&text)
             .map(Some)
             .map_err(|e| ConfigError::Invalid {
-                key: "network.control_key",
-                reason: e.to_string(),
+                key,
+                reason: if key == "network.control_key_file" {
+                    format!("`{file}`: {e}")
+                } else {
+                    e.to_string()
+                },
             })
+    }
+
+    /// `network.control_allow`, parsed.
+    pub fn control_allow(&self) -> Result<Vec<IpNet>, ConfigError> {
+        let allow = &self.network.control_allow;
+        if allow.is_empty() {
+            return Err(ConfigError::Invalid {
+                key: "network.control_allow",
+                reason: "is empty: no one could command the simulator (loopback is \
+                         [\"127.0.0.0/8\", \"::1/128\"])"
+                    .to_owned(),
+            });
+        }
+        allow
+            .iter()
+            .map(|a| {
+                IpNet::parse(a).map_err(|reason| ConfigError::Invalid {
+                    key: "network.control_allow",
+                    reason,
+                })
+            })
+            .collect()
     }
 
     /// The simulator core's parameters.
@@ -708,5 +777,71 @@ mod tests {
         assert_eq!(c.push[0].every_ms, 0);
         let bad = "[[sim.push]]\njoint = 8\ntorque = 1.0\nduration_ms = 3\nat_ms = 0\n";
         assert!(SimConfig::from_toml_str(bad, "t").is_err());
+    }
+
+    #[test]
+    fn control_beyond_loopback_needs_a_key_or_an_explicit_opt_out() {
+        let beyond = "network.control_allow=[\"127.0.0.0/8\", \"10.0.0.0/8\"]";
+        let e = SimConfig::from_toml_with_sets(None, &sets(&[beyond]))
+            .unwrap_err()
+            .to_string();
+        for needed in [
+            "network.control_allow",
+            "10.0.0.0/8",
+            "network.control_key_file",
+            "network.insecure = true",
+        ] {
+            assert!(e.contains(needed), "{needed} missing from: {e}");
+        }
+        let hex = "00112233445566778899aabbccddeeff";
+        for ok in [
+            vec![beyond, "network.insecure=true"],
+            vec![beyond, &format!("network.control_key={hex}")],
+        ] {
+            SimConfig::from_toml_with_sets(None, &sets(&ok)).unwrap();
+        }
+        let e = SimConfig::from_toml_with_sets(None, &sets(&["network.control_allow=[]"]))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("network.control_allow"), "{e}");
+        let e = SimConfig::from_toml_with_sets(None, &sets(&["network.control_allow=[\"x\"]"]))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("network.control_allow") && e.contains("`x`"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn the_key_comes_inline_or_from_a_file_in_hex_whitespace_ignored() {
+        let dir = std::env::temp_dir().join(format!("rhythm-sim-key-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("key");
+        let hex = "00112233445566778899aabbccddeeff";
+        std::fs::write(&file, format!("  {hex}\n")).unwrap();
+        let from_file = format!("network.control_key_file={}", file.display());
+        let c = SimConfig::from_toml_with_sets(None, &sets(&[&from_file])).unwrap();
+        assert!(c.control_key().unwrap().is_some());
+        let e = SimConfig::from_toml_with_sets(
+            None,
+            &sets(&[&from_file, &format!("network.control_key={hex}")]),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("both set"), "{e}");
+        std::fs::write(&file, "not hex").unwrap();
+        let e = SimConfig::from_toml_with_sets(None, &sets(&[&from_file]))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("network.control_key_file") && e.contains(&file.display().to_string()),
+            "{e}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+        let e = SimConfig::from_toml_with_sets(None, &sets(&[&from_file]))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("cannot read"), "{e}");
     }
 }

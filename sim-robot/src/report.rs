@@ -75,8 +75,11 @@ pub struct Rejected {
     pub other_sender: u64,
     /// Valid datagrams of a kind the simulator does not take (InputSample, JointState, Reply).
     pub wrong_kind: u64,
-    /// Commands from a host that may not command, or with a replayed counter.
+    /// Signed commands whose counter the replay guard refused (not above the sender's last, or
+    /// more than 60 s ahead of the simulator's clock).
     pub control: u64,
+    /// Commands from a source not on `network.control_allow`.
+    pub control_source: u64,
 }
 
 /// The loop's timing.
@@ -284,6 +287,7 @@ mod tests {
                 other_sender: big,
                 wrong_kind: big,
                 control: big,
+                control_source: big,
             },
             tracking_rms: [Rounded(-0.123_456_789); JOINT_COUNT],
             tracking_max: [Rounded(-1.123_456_789); JOINT_COUNT],

@@ -32,13 +32,15 @@
 //!
 //! # Addresses
 //!
-//! Targets are accepted only from `peer` (port 0: any port of its IP); others are counted as
-//! wrong-peer and dropped. States go to `state_to` if set, else to `peer` if its port is set,
-//! else to the source of the latest target from the peer. Commands are accepted from loopback
-//! addresses only unless `control_from_any_host`, and if `control_key` is set only signed
-//! commands with a counter above the last (and above the start time in µs since the UNIX
-//! epoch, so that commands captured before a restart are refused too); refused commands get no
-//! reply. The simulator serves `Status`, `ResetFault`, `Push` and `Shutdown`, and answers the
+//! Targets are accepted from the senders `peer` admits (port 0: any port of its IP), one sender
+//! at a time ([`crate::session`]); targets of others are counted (wrong-peer, other-sender) and
+//! dropped. States go to `state_to` if set, else to `peer` if its port is set, else to the
+//! sender followed. Commands are accepted only from `control_allow` (loopback by default;
+//! refused sources are counted as `control_source`), and if a key is set only signed commands
+//! whose counter passes the per-sender [`ReplayGuard`], started at the start time in µs since
+//! the UNIX epoch (so that commands captured before a restart are refused too), on the wall
+//! clock in the same unit; refused commands get no reply. The simulator serves `Status`,
+//! `ResetFault`, `Push` and `Shutdown`, and answers the
 //! other commands `Unsupported`.
 
 use std::fmt::Write as _;
@@ -51,8 +53,8 @@ use std::time::{Duration, SystemTime};
 
 use rhythm_robot::RobotModel;
 use rhythm_wire::{
-    Command, Control, ControlKey, Datagram, DecodeError, ErrorCategory, FaultFlags, JointState,
-    JointTargets, MAX_DATAGRAM, Message, ReplayGuard, Reply, ReplyCode, ReplyText,
+    Command, Control, ControlKey, Datagram, DecodeError, ErrorCategory, FaultFlags, IpNet,
+    JointState, JointTargets, MAX_DATAGRAM, Message, ReplayGuard, Reply, ReplyCode, ReplyText,
 };
 use tracing::{info, warn};
 
@@ -203,6 +205,13 @@ pub enum RuntimeError {
     Thread(String),
 }
 
+/// The wall clock in the control counters' unit: µs since the UNIX epoch.
+fn unix_us() -> u64 {
+    SystemTime::now()
+        .duration_since(SystemTime::UNIX_EPOCH)
+        .map_or(0, |d| u64::try_from(d.as_micros()).unwrap_or(u64::MAX))
+}
+
 /// At most one log line per second per kind of event.
 #[derive(Debug, Clone, Copy, Default)]
 struct RateLimit {
@@ -257,6 +266,7 @@ pub struct Runtime<C: Clock = MonotonicClock> {
     pauses: PauseSchedule,
     push_schedule: PushSchedule,
     key: Option<ControlKey>,
+    control_allow: Vec<IpNet>,
     replay: ReplayGuard,
     state_to: Option<SocketAddr>,
     senders: Senders,
@@ -292,11 +302,9 @@ impl<C: Clock + 'static> Runtime<C> {
         socket.set_nonblocking(true).map_err(RuntimeError::Socket)?;
         let sim = Simulator::new(model, config.sim_params())?;
         let key = config.control_key()?;
+        let control_allow = config.control_allow()?;
         let replay = if key.is_some() {
-            let start_us = SystemTime::now()
-                .duration_since(SystemTime::UNIX_EPOCH)
-                .map_or(0, |d| u64::try_from(d.as_micros()).unwrap_or(u64::MAX));
-            ReplayGuard::after(start_us)
+            ReplayGuard::after(unix_us())
         } else {
             ReplayGuard::new()
         };
@@ -322,6 +330,7 @@ impl<C: Clock + 'static> Runtime<C> {
             clock,
             sim,
             key,
+            control_allow,
             replay,
             state_to,
             senders: Senders::new(
@@ -603,12 +612,19 @@ impl<C: Clock + 'static> Runtime<C> {
         wake: Duration,
         buf: &mut [u8],
     ) {
-        let host_ok = self.config.network.control_from_any_host || src.ip().is_loopback();
-        let fresh = self.key.is_none() || self.replay.accept(control.counter).is_ok();
-        if !host_ok || !fresh {
+        if !self.control_allow.iter().any(|net| net.contains(src.ip())) {
+            self.counts.rejected.control_source += 1;
+            if let Some(suppressed) = self.logs.control.allow(wake) {
+                warn!(%src, suppressed, "command from a source not on network.control_allow: refused");
+            }
+            return;
+        }
+        if self.key.is_some()
+            && let Err(e) = self.replay.accept(src, control.counter, unix_us())
+        {
             self.counts.rejected.control += 1;
             if let Some(suppressed) = self.logs.control.allow(wake) {
-                warn!(%src, suppressed, host_ok, fresh, "command refused");
+                warn!(%src, suppressed, "command refused: {e}");
             }
             return;
         }

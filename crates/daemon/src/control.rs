@@ -3,7 +3,7 @@
 //! counted by class and logged at a limited rate, never acted on and never answered.
 
 use std::net::SocketAddr;
-use std::time::{Duration, Instant};
+use std::time::{Duration, Instant, SystemTime};
 
 use rhythm_wire::{Control, ControlKey, DecodeError, ReplayGuard, ReplyText};
 
@@ -17,13 +17,9 @@ pub enum Refusal {
     Source,
     /// It did not decode (framing, version, signature, value).
     Decode(DecodeError),
-    /// Its counter is not greater than the last accepted (a replay).
-    Replayed {
-        /// The counter.
-        counter: u64,
-        /// The last accepted.
-        last: u64,
-    },
+    /// Its counter is not greater than the last accepted from its sender (a replay), or too
+    /// far ahead of the daemon's clock.
+    Replayed(rhythm_wire::Replayed),
 }
 
 /// At most one log line per interval; counts what it held back.
@@ -122,9 +118,7 @@ impl Gate {
             let why = match &refusal {
                 Refusal::Source => "sender not on daemon.control.allow".to_owned(),
                 Refusal::Decode(e) => e.to_string(),
-                Refusal::Replayed { counter, last } => {
-                    format!("replayed: counter {counter} is not above the last accepted {last}")
-                }
+                Refusal::Replayed(r) => format!("replayed or ahead: {r}"),
             };
             tracing::warn!(%from, held_back, "control datagram refused: {why}");
         }
@@ -137,12 +131,12 @@ impl Gate {
         }
         let control = Control::decode(bytes, self.key.as_ref()).map_err(Refusal::Decode)?;
         if self.key.is_some() {
+            let now_us = SystemTime::now()
+                .duration_since(SystemTime::UNIX_EPOCH)
+                .map_or(0, |d| u64::try_from(d.as_micros()).unwrap_or(u64::MAX));
             self.guard
-                .accept(control.counter)
-                .map_err(|r| Refusal::Replayed {
-                    counter: r.counter,
-                    last: r.last,
-                })?;
+                .accept(from, control.counter, now_us)
+                .map_err(Refusal::Replayed)?;
         }
         Ok(control)
     }

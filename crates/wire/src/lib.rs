@@ -23,7 +23,8 @@
 //!   nothing, so a real-time loop can send without touching the heap. It runs the same checks as
 //!   decoding, so nothing invalid leaves a sender.
 //! * Control datagrams can be signed with HMAC-SHA256 ([`ControlKey`]); a receiver with a key
-//!   accepts only correctly signed ones, and [`ReplayGuard`] rejects replayed counters.
+//!   accepts only correctly signed ones, and [`ReplayGuard`] rejects replayed counters per sender;
+//!   [`IpNet`] is an allowlist's network.
 //!
 //! ```
 //! use rhythm_wire::{JointTargets, MAX_DATAGRAM, Message};
@@ -51,6 +52,7 @@ mod flags;
 mod frame;
 mod input;
 mod joints;
+mod net;
 mod replay;
 mod reply;
 mod text;
@@ -63,7 +65,8 @@ pub use flags::{FaultFlags, StatusFlags};
 pub use frame::{Kind, peek_kind};
 pub use input::InputSample;
 pub use joints::{JointState, JointTargets};
-pub use replay::{ReplayGuard, Replayed};
+pub use net::IpNet;
+pub use replay::{MAX_AHEAD_US, ReplayGuard, Replayed, SENDERS};
 pub use reply::{Reply, ReplyCode, ReplyText};
 pub use text::{FixedStr, Name};
 

@@ -246,15 +246,6 @@ fn with_a_key_only_signed_fresh_commands_are_served() {
     let key = ControlKey::from_hex(hex).unwrap();
     let server = start(&config(&[&format!("network.control_key=\"{hex}\"")]));
     let ctl = client();
-    let now_us = || {
-        u64::try_from(
-            SystemTime::now()
-                .duration_since(SystemTime::UNIX_EPOCH)
-                .unwrap()
-                .as_micros(),
-        )
-        .unwrap()
-    };
     assert!(
         command(&ctl, server.addr, Command::Status, now_us(), None).is_none(),
         "unsigned"
@@ -369,4 +360,96 @@ fn injected_pauses_stop_the_loop_and_are_caught_up() {
     // A 40 ms stop right after a step: 40 steps due at the next wake-up, 39 of them missed.
     assert_eq!(l.steps_caught_up, 39 * l.pauses_injected);
     assert_eq!(l.pauses_beyond_cap, 0);
+}
+
+fn now_us() -> u64 {
+    u64::try_from(
+        SystemTime::now()
+            .duration_since(SystemTime::UNIX_EPOCH)
+            .unwrap()
+            .as_micros(),
+    )
+    .unwrap()
+}
+
+#[test]
+fn one_sender_is_followed_and_another_takes_over_only_after_its_silence() {
+    // A hold timeout far beyond any pause of the host, so that the followed sender is never
+    // silent by accident while it streams.
+    let server = start(&config(&[
+        "watchdog.hold_after_ms=400",
+        "watchdog.fault_after_ms=5000",
+    ]));
+    let daemon = client();
+    let intruder = client();
+    let q = RobotModel::hoap2().rest_configuration();
+    for k in 1..=30u64 {
+        send_targets(&daemon, server.addr, &target(k, q, None));
+        // A foreign target with the highest sequence: refused, and it blocks nothing.
+        send_targets(&intruder, server.addr, &target(u64::MAX, q, None));
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let state = states_until(&daemon, |s| s.last_target == 30);
+    assert!(state.faults.is_empty() || state.faults == FaultFlags::CLOCK_SLIP);
+    let v = status(&daemon, server.addr, 1);
+    assert_eq!(v["rejected"]["other_sender"], 30, "{v}");
+    assert_eq!(v["targets"]["applied"], 30, "{v}");
+    assert_eq!(v["targets"]["sessions"], 1, "{v}");
+    // The daemon falls silent; once the arm holds, the other sender is followed, from its own
+    // sequence, and the states go to it.
+    states_until(&daemon, |s| {
+        s.status.contains(rhythm_wire::StatusFlags::HOLDING)
+    });
+    for k in 7..=9u64 {
+        send_targets(&intruder, server.addr, &target(k, q, None));
+    }
+    states_until(&intruder, |s| s.last_target == 9);
+    let report = server.stop();
+    assert_eq!(report.targets.sessions, 2);
+    assert_eq!(report.targets.applied, 33);
+}
+
+#[test]
+fn a_counter_far_ahead_locks_no_one_out_and_each_sender_has_its_own_order() {
+    let hex = "000102030405060708090a0b0c0d0e0f101112131415161718191a1b1c1d1e1f";
+    let key = ControlKey::from_hex(hex).unwrap();
+    let server = start(&config(&[&format!("network.control_key=\"{hex}\"")]));
+    let (a, b) = (client(), client());
+    assert!(
+        command(&a, server.addr, Command::Status, u64::MAX, Some(&key)).is_none(),
+        "2^64 - 1 is far ahead of the clock"
+    );
+    let early = now_us();
+    let late = now_us() + 1000;
+    for (ctl, counter) in [(&a, late), (&b, early)] {
+        let reply = command(ctl, server.addr, Command::Status, counter, Some(&key)).unwrap();
+        assert_eq!(reply.code, ReplyCode::Ok);
+    }
+    assert!(
+        command(&b, server.addr, Command::Status, early, Some(&key)).is_none(),
+        "replayed by the same sender"
+    );
+    let reply = command(
+        &a,
+        server.addr,
+        Command::Shutdown,
+        now_us() + 2000,
+        Some(&key),
+    )
+    .unwrap();
+    assert_eq!(reply.code, ReplyCode::Ok);
+    let report = server.thread.join().unwrap().unwrap();
+    assert_eq!(report.rejected.control, 2);
+    assert_eq!(report.commands, 3);
+}
+
+#[test]
+fn commands_from_a_source_not_on_the_allowlist_are_refused_and_counted() {
+    let server = start(&config(&["network.control_allow=[\"127.0.0.2\"]"]));
+    let ctl = client();
+    assert!(command(&ctl, server.addr, Command::ResetFault, 1, None).is_none());
+    let report = server.stop();
+    assert_eq!(report.rejected.control_source, 1);
+    assert_eq!(report.fault_counts.resets, 0);
+    assert_eq!(report.commands, 0);
 }

@@ -87,6 +87,8 @@ fn the_signature_is_checked_before_the_values() {
 fn a_receiver_drops_replayed_counters() {
     let key = fixtures::key();
     let mut guard = ReplayGuard::new();
+    let sender = std::net::SocketAddr::from(([127, 0, 0, 1], 5000));
+    let now = 1_700_000_000_000_000;
     let mut buf = [0u8; MAX_DATAGRAM];
     let mut accepted = Vec::new();
     for counter in [10, 11, 11, 9, 12] {
@@ -96,9 +98,10 @@ fn a_receiver_drops_replayed_counters() {
         };
         let n = control.encode(&mut buf, Some(&key)).unwrap();
         let received = Control::decode(&buf[..n], Some(&key)).unwrap();
-        match guard.accept(received.counter) {
+        match guard.accept(sender, received.counter, now) {
             Ok(()) => accepted.push(counter),
-            Err(Replayed { counter: c, last }) => assert!(c <= last),
+            Err(Replayed::NotGreater { counter: c, last }) => assert!(c <= last),
+            Err(e) => panic!("{e}"),
         }
     }
     assert_eq!(accepted, [10, 11, 12]);

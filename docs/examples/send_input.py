@@ -4,8 +4,8 @@
 Standard library only (socket, struct), so it doubles as a reference feeder for
 docs/PROTOCOL.md. Examples:
 
-    python3 docs/examples/send_input.py 127.0.0.1:7401                # 100 Hz until Ctrl-C
-    python3 docs/examples/send_input.py 127.0.0.1:7401 --count 500 --freq 1.5
+    python3 docs/examples/send_input.py 127.0.0.1:7300                # 100 Hz until Ctrl-C
+    python3 docs/examples/send_input.py 127.0.0.1:7300 --count 500 --freq 1.5
     python3 docs/examples/send_input.py --stdout 5 > five.bin          # 5 datagrams, 96 bytes each
 """
 

@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Send one rhythm Control datagram, signed with HMAC-SHA256 if a key is given, and print the Reply.
 
-Standard library only (socket, struct, hmac), so it doubles as a reference control client for
-docs/PROTOCOL.md. The daemon's control port is 127.0.0.1:7301, the simulator's 127.0.0.1:7400.
+Standard library only (socket, struct, hmac) and the header of send_input.py beside it, so it
+doubles as a reference control client for docs/PROTOCOL.md. The daemon's control port is
+127.0.0.1:7301, the simulator's 127.0.0.1:7400.
 Examples:
 
     python3 docs/examples/control.py 127.0.0.1:7400 status
@@ -26,14 +27,13 @@ import struct
 import sys
 import time
 
-MAGIC = b"RHYM"
-VERSION = 1
+# The header and the address syntax are the feeder example's (same directory).
+from send_input import HEADER, MAGIC, VERSION, parse_address
+
 KIND_CONTROL = 4
 KIND_REPLY = 5
 FLAG_SIGNED = 1
 
-# Header: magic, version, kind, flags, payload length (docs/PROTOCOL.md, "Header").
-HEADER = struct.Struct("<4sHHHH")
 # Control payload: command, mode, modulate_mask, counter, omega, r, g, push_torque,
 # push_duration_ms, push_joint, name_len, name.
 CONTROL = struct.Struct("<HBBQddddIBB64s")
@@ -93,13 +93,6 @@ def read_key(args):
     return key
 
 
-def parse_address(text):
-    host, sep, port = text.rpartition(":")
-    if not sep or not port.isdigit():
-        raise argparse.ArgumentTypeError(f"expected HOST:PORT, got {text!r}")
-    return host.strip("[]"), int(port)
-
-
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("words", nargs="+", metavar="HOST:PORT COMMAND ARG",
@@ -124,7 +117,10 @@ def main():
         return
     args = parser.parse_args()
     words = list(args.words)
-    address = None if args.stdout else parse_address(words.pop(0))
+    try:
+        address = None if args.stdout else parse_address(words.pop(0))
+    except argparse.ArgumentTypeError as e:
+        parser.error(str(e))
     if not words or words[0] not in COMMANDS:
         parser.error(f"expected a command, one of {', '.join(sorted(COMMANDS))}")
     command, a = words[0], words[1:]

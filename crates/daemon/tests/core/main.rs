@@ -3,6 +3,7 @@
 
 mod feedback;
 mod harness;
+mod hostile;
 mod pauses;
 mod stale;
 mod switches;

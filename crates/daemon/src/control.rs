@@ -118,7 +118,10 @@ impl Gate {
             let why = match &refusal {
                 Refusal::Source => "sender not on daemon.control.allow".to_owned(),
                 Refusal::Decode(e) => e.to_string(),
-                Refusal::Replayed(r) => format!("replayed or ahead: {r}"),
+                Refusal::Replayed(rhythm_wire::Replayed::NotGreater { counter, last }) => {
+                    format!("replayed: counter {counter} is not above the last accepted {last}")
+                }
+                Refusal::Replayed(r) => r.to_string(),
             };
             tracing::warn!(%from, held_back, "control datagram refused: {why}");
         }

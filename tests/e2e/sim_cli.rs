@@ -267,3 +267,65 @@ fn sim_refuses_to_start_with_unauthenticated_control_beyond_loopback() {
         assert!(err.contains(needed), "{needed} missing from: {err}");
     }
 }
+
+#[test]
+fn sim_follows_one_sender_and_a_foreign_high_sequence_blocks_nothing() {
+    let daemon = UdpSocket::bind("127.0.0.1:0").unwrap();
+    daemon
+        .set_read_timeout(Some(Duration::from_millis(200)))
+        .unwrap();
+    let intruder = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let state_to = daemon.local_addr().unwrap().to_string();
+    // A hold timeout far beyond any pause of the host, so that the followed sender is never
+    // silent by accident while it streams.
+    let (child, addr) = start_sim(&[
+        "--state-to",
+        &state_to,
+        "--set",
+        "watchdog.hold_after_ms=400",
+        "--set",
+        "watchdog.fault_after_ms=5000",
+    ]);
+    let mut buf = [0u8; MAX_DATAGRAM];
+    let mut send = |socket: &UdpSocket, sequence: u64| {
+        let t = JointTargets {
+            sequence,
+            time_ns: sequence.wrapping_mul(10_000_000),
+            positions: [0.0; 8],
+            velocities: None,
+        };
+        let len = t.encode(&mut buf).unwrap();
+        socket.send_to(&buf[..len], addr).unwrap();
+    };
+    for k in 1..=30 {
+        send(&daemon, k);
+        send(&intruder, u64::MAX);
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let wait = Duration::from_secs(20);
+    let mut counter = 1;
+    let v = loop {
+        let c = Control {
+            counter,
+            command: Cmd::Status,
+        };
+        let r = request(&daemon, addr, c, None, wait).expect("a Status reply");
+        let v: serde_json::Value = serde_json::from_str(r.text.as_str()).unwrap();
+        if v["targets"]["received"] == 30 && v["rejected"]["other_sender"] == 30 {
+            break v;
+        }
+        counter += 1;
+        assert!(counter < 1000, "the targets never arrived: {v}");
+    };
+    assert_eq!(v["targets"]["applied"], 30, "{v}");
+    assert_eq!(v["targets"]["sessions"], 1, "{v}");
+    let c = Control {
+        counter: counter + 1,
+        command: Cmd::Shutdown,
+    };
+    assert_eq!(
+        request(&daemon, addr, c, None, wait).unwrap().code,
+        ReplyCode::Ok
+    );
+    assert_eq!(report(child)["rejected"]["other_sender"], 30);
+}

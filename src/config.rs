@@ -1,9 +1,14 @@
 //! The configuration: built-in defaults, then a TOML file, then `--set KEY=VALUE` overrides, in
 //! that order; unknown keys are rejected with their full dotted path. `config/rhythm.toml` lists
 //! every key with its meaning, unit and default.
+//!
+//! `learner.preset` (from the file or a `--set`, the later winning) names the parameters the
+//! learner starts from ([`rhythm_learner::params::Preset`]); every other `learner` key given, in
+//! the file or with `--set`, overrides the preset's value.
 
 use anyhow::{Context, Result, anyhow, bail};
 use rhythm_learner::LearnerParams;
+use rhythm_learner::params::Preset;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -85,6 +90,7 @@ pub fn load(file: Option<&Path>, sets: &[String]) -> Result<Config> {
         Some(p) => p.display().to_string(),
         None => "--set".to_string(),
     };
+    apply_preset(&mut root).map_err(|e| anyhow!("{source}: {e}"))?;
     let config: Config =
         serde_path_to_error::deserialize(toml::Value::Table(root)).map_err(|e| {
             let path = e.path().to_string();
@@ -106,6 +112,37 @@ pub fn load(file: Option<&Path>, sets: &[String]) -> Result<Config> {
         .validate(config.learner.dt)
         .map_err(|e| anyhow!("{source}: {e}"))?;
     Ok(config)
+}
+
+/// Replaces `learner.preset` by the preset's parameters, under the learner keys given.
+fn apply_preset(root: &mut toml::Table) -> Result<()> {
+    let Some(toml::Value::Table(learner)) = root.get_mut("learner") else {
+        return Ok(());
+    };
+    let Some(name) = learner.remove("preset") else {
+        return Ok(());
+    };
+    let preset: Preset = name
+        .clone()
+        .try_into()
+        .map_err(|_| anyhow!("`learner.preset`: expected \"default\" or \"paper\", got {name}"))?;
+    let mut base = toml::Table::try_from(LearnerParams::preset(preset))
+        .context("`learner.preset`: the preset does not serialise")?;
+    overlay(&mut base, std::mem::take(learner));
+    *learner = base;
+    Ok(())
+}
+
+/// Writes every key of `over` into `base`, descending into tables present in both.
+fn overlay(base: &mut toml::Table, over: toml::Table) {
+    for (key, value) in over {
+        match (base.get_mut(&key), value) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => overlay(b, o),
+            (_, value) => {
+                base.insert(key, value);
+            }
+        }
+    }
 }
 
 /// Sets the dotted key of `set` (`KEY=VALUE`) in `root`; VALUE is read as a TOML value, or as a
@@ -196,6 +233,85 @@ mod tests {
                 "config/rhythm.toml does not document `{section}.{key}`"
             );
         }
+    }
+
+    /// Every value the file `path` sets, as (dotted key, value); arrays are one value.
+    fn documented_values(path: &Path) -> Vec<(String, toml::Value)> {
+        fn leaves(prefix: &str, t: &toml::Table, out: &mut Vec<(String, toml::Value)>) {
+            for (k, v) in t {
+                match v {
+                    toml::Value::Table(t) => leaves(&format!("{prefix}{k}."), t, out),
+                    _ => out.push((format!("{prefix}{k}"), v.clone())),
+                }
+            }
+        }
+        let text = std::fs::read_to_string(path).unwrap();
+        let mut out = Vec::new();
+        leaves("", &toml::from_str(&text).unwrap(), &mut out);
+        out
+    }
+
+    #[test]
+    fn every_key_set_alone_to_its_documented_value_changes_nothing() {
+        let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/rhythm.toml");
+        let values = documented_values(&shipped);
+        let learner_keys = values
+            .iter()
+            .filter(|(k, _)| k.starts_with("learner."))
+            .count();
+        assert!(learner_keys >= 41, "{learner_keys} learner keys");
+        let defaults = Config::default();
+        assert_eq!(load(None, &[]).unwrap(), defaults);
+        for (key, value) in values {
+            let set = format!("{key}={value}");
+            let config = load(None, std::slice::from_ref(&set))
+                .unwrap_or_else(|e| panic!("--set {set}: {e}"));
+            assert_eq!(config, defaults, "--set {set} changed the configuration");
+        }
+    }
+
+    #[test]
+    fn the_paper_preset_is_applied_before_the_other_keys() {
+        let c = load(None, &sets(&["learner.preset=paper"])).unwrap();
+        assert_eq!(c.learner, LearnerParams::paper());
+        let c = load(
+            None,
+            &sets(&["learner.output.n=50", "learner.preset=\"paper\""]),
+        )
+        .unwrap();
+        let mut expected = LearnerParams::paper();
+        expected.output.n = 50;
+        assert_eq!(c.learner, expected);
+        // A key of the file overrides the preset given with --set; the preset's other keys stay.
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("paper.toml");
+        std::fs::write(
+            &path,
+            "[learner]\npreset = \"paper\"\n[learner.output]\nfit = \"global\"\n",
+        )
+        .unwrap();
+        let c = load(Some(&path), &[]).unwrap();
+        let mut expected = LearnerParams::paper();
+        expected.output.fit = rhythm_learner::params::Fit::Global;
+        assert_eq!(c.learner, expected);
+        let c = load(Some(&path), &sets(&["learner.preset=default"])).unwrap();
+        let mut expected = LearnerParams::default();
+        expected.output.fit = rhythm_learner::params::Fit::Global;
+        assert_eq!(c.learner, expected);
+        let e = load(None, &sets(&["learner.preset=papers"]))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("learner.preset") && e.contains("papers"), "{e}");
+    }
+
+    #[test]
+    fn a_memory_in_periods_can_be_turned_off() {
+        let c = load(None, &sets(&["learner.output.memory_periods=off"])).unwrap();
+        assert_eq!(c.learner.output.memory_periods, None);
+        let e = load(None, &sets(&["learner.output.memory_periods=of"]))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("learner.output.memory_periods"), "{e}");
     }
 
     #[test]

@@ -635,6 +635,27 @@ mod tests {
     }
 
     #[test]
+    fn every_key_set_alone_to_its_documented_value_changes_nothing() {
+        fn leaves(prefix: &str, t: &toml::Table, out: &mut Vec<String>) {
+            for (k, v) in t {
+                match v {
+                    toml::Value::Table(t) => leaves(&format!("{prefix}{k}."), t, out),
+                    _ => out.push(format!("{prefix}{k}={v}")),
+                }
+            }
+        }
+        let mut documented = Vec::new();
+        leaves("", &toml::from_str(SHIPPED).unwrap(), &mut documented);
+        assert!(documented.len() >= 30, "{} keys", documented.len());
+        let defaults = SimConfig::default();
+        for set in documented {
+            let c = SimConfig::from_toml_with_sets(None, std::slice::from_ref(&set))
+                .unwrap_or_else(|e| panic!("--set {set}: {e}"));
+            assert_eq!(c, defaults, "--set {set} changed the settings");
+        }
+    }
+
+    #[test]
     fn sets_override_the_file() {
         let c = SimConfig::from_toml_with_sets(
             Some((SHIPPED, "sim.toml")),

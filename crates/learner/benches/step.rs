@@ -1,5 +1,7 @@
-//! Cost of one learner tick: learning and replay, one DOF and 64 DOF, per canonical system; and
-//! one DOF of the default for N = 10, 25, 50 kernels with each fit of the weights.
+//! Cost of one learner tick: learning and replay, one DOF and 64 DOF, of the shipped default
+//! (`default`, whatever it is), of each canonical system with the default's other settings, and
+//! of the paper's whole system (`paper`); and one DOF of the default for N = 10, 25, 50 kernels
+//! with each fit of the weights.
 //!
 //! `cargo bench -p rhythm-learner --bench step`. The learner keeps learning a periodic signal
 //! across iterations (as in the daemon), so every iteration is a steady-state tick.
@@ -49,6 +51,7 @@ fn bench_system(c: &mut Criterion, name: &str, params: &LearnerParams, dofs: &[u
 }
 
 fn bench_steps(c: &mut Criterion) {
+    bench_system(c, "default", &LearnerParams::default(), &[1, 64]);
     for (name, system) in [
         ("pll", CanonicalKind::Pll),
         ("fourier", CanonicalKind::Fourier),
@@ -56,12 +59,9 @@ fn bench_steps(c: &mut Criterion) {
     ] {
         let mut params = LearnerParams::default();
         params.canonical.system = system;
-        if system != CanonicalKind::Pool {
-            params.output.anchor = rhythm_learner::params::Anchor::Offset;
-            params.output.memory_periods = Some(5.0);
-        }
         bench_system(c, name, &params, &[1, 64]);
     }
+    bench_system(c, "paper", &LearnerParams::paper(), &[1, 64]);
     for fit in [Fit::PerKernel, Fit::Global] {
         for n in [10, 25, 50] {
             let mut params = LearnerParams::default();

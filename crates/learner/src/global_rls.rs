@@ -14,25 +14,46 @@
 //! ```
 //!
 //! It fits waveforms with several harmonics better (the kernels share the work instead of each
-//! averaging over its width) at O(N²) per tick instead of O(active kernels). With λ = 1 it equals
-//! the batch ridge solution w = (I/P₀ + Σ φφᵀ)⁻¹ (w₀/P₀ + Σ φ f_targ) (the test's oracle).
+//! averaging over its width). With λ = 1 it equals the batch ridge solution
+//! w = (I/P₀ + Σ φφᵀ)⁻¹ (w₀/P₀ + Σ φ f_targ) (the test's oracle).
+//!
+//! The update is arranged for its cost. φ is sparse (the kernels below the activation's cut-off
+//! are exactly 0, about 9 of 25 active), and P is kept as P = s·Q with a scalar s that carries
+//! every 1/λ, so that the update of Q is a pure symmetric rank-one downdate:
+//!
+//! ```text
+//! h = Q φ (a sum of the active rows of Q),   c = s / (λ + s φᵀh),   k = c h,
+//! w ← w + k (f_targ − φᵀ w),   Q ← Q − u uᵀ with u = √c h,   s ← s / λ
+//! ```
+//!
+//! Both loops run over whole contiguous rows, and u_i u_j = u_j u_i keeps Q exactly symmetric.
+//! When s leaves [2⁻⁶⁴, 2⁶⁴] its power of two moves into Q, which is exact.
 //!
 //! Forgetting stops while the trace of P exceeds N·P_max, so that directions the data do not
 //! visit (a replay, a pause) cannot wind P up without bound.
 
 use crate::kernels::Activation;
 
+/// Bounds of the scale s before its power of two moves into Q.
+const SCALE_RANGE: (f64, f64) = (
+    1.0 / 18_446_744_073_709_551_616.0,
+    18_446_744_073_709_551_616.0,
+);
+
 /// The weights and their joint inverse covariance.
 #[derive(Debug, Clone)]
 pub struct GlobalRls {
     n: usize,
     w: Box<[f64]>,
-    /// P, row-major, symmetric.
-    p: Box<[f64]>,
-    /// Scratch: φ of the active kernels (indices, values), and g = Pφ.
+    /// Q, row-major, symmetric: P = s·Q.
+    q: Box<[f64]>,
+    /// The scale s of P = s·Q.
+    s: f64,
+    /// Scratch: φ of the active kernels (indices, values), h = Qφ and u = √c·h.
     active: Box<[usize]>,
     phi: Box<[f64]>,
-    g: Box<[f64]>,
+    h: Box<[f64]>,
+    u: Box<[f64]>,
     lambda: f64,
     p0: f64,
     p_max: f64,
@@ -45,10 +66,12 @@ impl GlobalRls {
         let mut rls = Self {
             n,
             w: vec![0.0; n].into(),
-            p: vec![0.0; n * n].into(),
+            q: vec![0.0; n * n].into(),
+            s: 1.0,
             active: vec![0; n].into(),
             phi: vec![0.0; n].into(),
-            g: vec![0.0; n].into(),
+            h: vec![0.0; n].into(),
+            u: vec![0.0; n].into(),
             lambda,
             p0,
             p_max,
@@ -71,40 +94,59 @@ impl GlobalRls {
                 }
             }
         });
-        let (active, phi) = (&self.active[..m], &self.phi[..m]);
         let n = self.n;
-        // g = P φ, and φᵀ g, φᵀ w.
-        let mut phi_g = 0.0;
-        let mut prediction = 0.0;
-        for i in 0..n {
-            let row = &self.p[i * n..(i + 1) * n];
-            self.g[i] = active.iter().zip(phi).map(|(&j, &v)| row[j] * v).sum();
-        }
+        let (active, phi) = (&self.active[..m], &self.phi[..m]);
+        // h = Q φ = Σ_j φ_j Q[j, ·] over the active j (Q is symmetric).
+        self.h.fill(0.0);
         for (&j, &v) in active.iter().zip(phi) {
-            phi_g += v * self.g[j];
-            prediction += v * self.w[j];
-        }
-        let denominator = self.lambda + phi_g;
-        let error = f_targ - prediction;
-        let mut trace = 0.0;
-        for i in 0..n {
-            trace += self.p[i * n + i];
-        }
-        let forget = if trace > n as f64 * self.p_max {
-            1.0
-        } else {
-            1.0 / self.lambda
-        };
-        // w ← w + k e and P ← (P − g gᵀ/denominator)/λ, the upper triangle mirrored.
-        for i in 0..n {
-            let k_i = self.g[i] / denominator;
-            self.w[i] += k_i * error;
-            for j in i..n {
-                let v = (self.p[i * n + j] - k_i * self.g[j]) * forget;
-                self.p[i * n + j] = v;
-                self.p[j * n + i] = v;
+            let row = &self.q[j * n..(j + 1) * n];
+            for (h, &q) in self.h.iter_mut().zip(row) {
+                *h += v * q;
             }
         }
+        let mut phi_h = 0.0;
+        let mut prediction = 0.0;
+        for (&j, &v) in active.iter().zip(phi) {
+            phi_h += v * self.h[j];
+            prediction += v * self.w[j];
+        }
+        let trace = self.s * (0..n).map(|i| self.q[i * n + i]).sum::<f64>();
+        let denominator = self.lambda + self.s * phi_h;
+        if !(denominator > 0.0 && denominator.is_finite()) {
+            // Q is no longer positive definite (rounding over a very long run): start P afresh.
+            self.reset_covariance();
+            return;
+        }
+        let c = self.s / denominator;
+        let error = f_targ - prediction;
+        // w ← w + c h e, and u = √c h.
+        let (ce, root_c) = (c * error, c.sqrt());
+        for ((w, u), &h) in self.w.iter_mut().zip(self.u.iter_mut()).zip(self.h.iter()) {
+            *w += ce * h;
+            *u = root_c * h;
+        }
+        // Q ← Q − u uᵀ, row by row.
+        for (row, &u_i) in self.q.chunks_exact_mut(n).zip(self.u.iter()) {
+            for (q, &u_j) in row.iter_mut().zip(self.u.iter()) {
+                *q -= u_i * u_j;
+            }
+        }
+        if trace <= n as f64 * self.p_max {
+            self.s /= self.lambda;
+        }
+        if !(SCALE_RANGE.0..=SCALE_RANGE.1).contains(&self.s) {
+            self.renormalise();
+        }
+    }
+
+    /// Moves the power of two of s into Q (exact: a change of exponent only).
+    fn renormalise(&mut self) {
+        let exponent = self.s.log2().floor() as i32;
+        let power = 2f64.powi(exponent);
+        for q in self.q.iter_mut() {
+            *q *= power;
+        }
+        self.s /= power;
     }
 
     /// The weights w_i.
@@ -125,15 +167,16 @@ impl GlobalRls {
 
     /// Restarts P at P₀·I.
     pub fn reset_covariance(&mut self) {
-        self.p.fill(0.0);
+        self.q.fill(0.0);
+        self.s = 1.0;
         for i in 0..self.n {
-            self.p[i * self.n + i] = self.p0;
+            self.q[i * self.n + i] = self.p0;
         }
     }
 
     /// Entry (i, j) of P.
     pub fn p(&self, i: usize, j: usize) -> f64 {
-        self.p[i * self.n + j]
+        self.s * self.q[i * self.n + j]
     }
 }
 
@@ -212,6 +255,85 @@ mod tests {
                 assert_eq!(rls.p(i, j), rls.p(j, i));
             }
         }
+    }
+
+    /// The textbook update of P itself, dense: g = Pφ, k = g/(λ + φᵀg), P ← (P − k gᵀ)/λ, its
+    /// upper triangle mirrored (without, rounding makes P unsymmetric and this form diverges).
+    struct Dense {
+        w: Vec<f64>,
+        p: Vec<Vec<f64>>,
+    }
+
+    impl Dense {
+        fn update(&mut self, phi: &[f64], target: f64, lambda: f64) {
+            let n = phi.len();
+            let g: Vec<f64> = (0..n)
+                .map(|i| (0..n).map(|j| self.p[i][j] * phi[j]).sum())
+                .collect();
+            let phi_g: f64 = (0..n).map(|i| phi[i] * g[i]).sum();
+            let e = target - (0..n).map(|i| phi[i] * self.w[i]).sum::<f64>();
+            for i in 0..n {
+                let k = g[i] / (lambda + phi_g);
+                self.w[i] += k * e;
+                for j in i..n {
+                    self.p[i][j] = (self.p[i][j] - k * g[j]) / lambda;
+                    self.p[j][i] = self.p[i][j];
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn with_forgetting_it_equals_the_textbook_update_across_renormalisations() {
+        // λ = 0.99 carries s past 2⁶⁴ every ~4400 ticks; 20 000 ticks cross it four times. The
+        // frequency changes halfway so that old data must be forgotten.
+        let n = 25;
+        let kernels = Kernels::new(n, 2.5 * n as f64);
+        let lambda = 0.99;
+        let mut rls = GlobalRls::new(n, 1.0, lambda, 1e6);
+        let mut dense = Dense {
+            w: vec![0.0; n],
+            p: (0..n)
+                .map(|i| (0..n).map(|j| if i == j { 1.0 } else { 0.0 }).collect())
+                .collect(),
+        };
+        let mut a = Activation::new(n);
+        let mut renormalised = 0;
+        for t in 0..20_000 {
+            let phase = (0.0131 * t as f64 * TAU).rem_euclid(TAU);
+            let target = if t < 10_000 {
+                phase.sin() + 0.4 * (5.0 * phase).cos()
+            } else {
+                (2.0 * phase).cos() - 0.3 * (3.0 * phase).sin()
+            };
+            kernels.activate(phase, &mut a);
+            let before = rls.s;
+            rls.update_active(&a, target, 0.8);
+            renormalised += usize::from(rls.s < before);
+            let phi: Vec<f64> = a.to_dense().iter().map(|p| p * 0.8 / a.sum()).collect();
+            dense.update(&phi, target, lambda);
+        }
+        assert!(renormalised >= 4, "{renormalised} renormalisations");
+        // The forcing term f = φᵀw and its variance φᵀPφ over the circle (the weights themselves
+        // are ill-determined along the kernels' alternating combinations, which φ barely sees).
+        let (mut worst_f, mut worst_v) = (0.0f64, 0.0f64);
+        for k in 0..200 {
+            let phase = TAU * k as f64 / 200.0;
+            kernels.activate(phase, &mut a);
+            let phi: Vec<f64> = a.to_dense().iter().map(|p| p * 0.8 / a.sum()).collect();
+            let f = |w: &[f64]| (0..n).map(|i| phi[i] * w[i]).sum::<f64>();
+            let v = |p: &dyn Fn(usize, usize) -> f64| {
+                (0..n)
+                    .map(|i| (0..n).map(|j| phi[i] * p(i, j) * phi[j]).sum::<f64>())
+                    .sum::<f64>()
+            };
+            let (fr, fd) = (f(rls.weights()), f(&dense.w));
+            let (vr, vd) = (v(&|i, j| rls.p(i, j)), v(&|i, j| dense.p[i][j]));
+            worst_f = worst_f.max((fr - fd).abs());
+            worst_v = worst_v.max((vr - vd).abs() / vd.abs());
+        }
+        assert!(worst_f < 1e-9, "f differs by {worst_f:e}");
+        assert!(worst_v < 1e-9, "φᵀPφ differs by {worst_v:e} of itself");
     }
 
     #[test]

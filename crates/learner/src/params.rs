@@ -45,22 +45,11 @@ pub struct LearnerParams {
 }
 
 impl Default for LearnerParams {
-    /// The robust default: the PLL canonical system under its period supervisor, the anchor at
-    /// the demonstration's offset and a memory of five periods. Works on any units and
-    /// frequencies from 0.25 to 6 Hz without tuning (`docs/LEARNER.md`).
+    /// The robust default: the PLL canonical system under its period supervisor, the global fit
+    /// of the weights, the anchor at the demonstration's offset and a memory of five periods.
+    /// Works on any units and frequencies from 0.25 to 6 Hz without tuning (`docs/LEARNER.md`).
+    /// Every part is its own struct's `Default`, so a partial table never resets its siblings.
     fn default() -> Self {
-        let mut p = Self::paper();
-        p.canonical.system = CanonicalKind::Pll;
-        p.output.anchor = Anchor::Offset;
-        p.output.memory_periods = Some(5.0);
-        p
-    }
-}
-
-impl LearnerParams {
-    /// The paper's system exactly: the pool of eqs. (1)–(5) with its logic block, g fixed and a
-    /// fixed forgetting factor (for reproducing the paper's figures).
-    pub fn paper() -> Self {
         Self {
             dt: 0.01,
             canonical: CanonicalParams::default(),
@@ -70,6 +59,39 @@ impl LearnerParams {
             feedback: FeedbackParams::default(),
         }
     }
+}
+
+impl LearnerParams {
+    /// The paper's system exactly: the pool of eqs. (1)–(5) with its logic block, the per-kernel
+    /// fit of eqs. (12)–(15), g fixed and a fixed forgetting factor (for reproducing the paper's
+    /// figures). Everything else is the default.
+    pub fn paper() -> Self {
+        let mut p = Self::default();
+        p.canonical.system = CanonicalKind::Pool;
+        p.output.fit = Fit::PerKernel;
+        p.output.anchor = Anchor::Fixed;
+        p.output.memory_periods = None;
+        p
+    }
+
+    /// The parameters a preset starts from.
+    pub fn preset(preset: Preset) -> Self {
+        match preset {
+            Preset::Default => Self::default(),
+            Preset::Paper => Self::paper(),
+        }
+    }
+}
+
+/// A named starting point for the parameters (`learner.preset`), which the other keys then
+/// override.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Preset {
+    /// [`LearnerParams::default`]: the robust system with the global fit.
+    Default,
+    /// [`LearnerParams::paper`]: the paper's pool, per-kernel fit, fixed anchor and fixed λ.
+    Paper,
 }
 
 /// Gains of the feedback terms. Distances are measured in units of each DOF's scale (its RMS
@@ -122,7 +144,7 @@ pub struct CanonicalParams {
 impl Default for CanonicalParams {
     fn default() -> Self {
         Self {
-            system: CanonicalKind::Pool,
+            system: CanonicalKind::Pll,
             pool: PoolParams::default(),
             fixed: FixedParams::default(),
             robust: RobustParams::default(),
@@ -276,7 +298,9 @@ pub struct OutputParams {
     /// Forgetting factor λ of eq. (14), per tick, in (0, 1]. Memory time constant dt/(1 − λ).
     pub lambda: f64,
     /// If set, λ follows the frequency so that the memory is this many periods:
-    /// λ = exp(−Ω·dt / (2π·memory_periods)); `lambda` is then unused.
+    /// λ = exp(−Ω·dt / (2π·memory_periods)); `lambda` is then unused. Written `"off"` when
+    /// unset (TOML has no null), and read from `"off"` or null.
+    #[serde(with = "number_or_off")]
     pub memory_periods: Option<f64>,
     /// Initial P_i of eq. (14). The paper: 1.
     pub p0: f64,
@@ -301,14 +325,67 @@ impl Default for OutputParams {
             alpha_z: 8.0,
             beta_z: 2.0,
             lambda: 0.995,
-            memory_periods: None,
+            memory_periods: Some(5.0),
             p0: 1.0,
             p_max: 1.0e6,
-            fit: Fit::PerKernel,
-            anchor: Anchor::Fixed,
+            fit: Fit::Global,
+            anchor: Anchor::Offset,
             g: 0.0,
             r: 1.0,
         }
+    }
+}
+
+/// An optional number written as the number or as the string `"off"`.
+mod number_or_off {
+    use serde::de::{self, Deserializer, Visitor};
+    use serde::ser::Serializer;
+    use std::fmt;
+
+    pub fn serialize<S: Serializer>(v: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
+        match v {
+            Some(x) => s.serialize_f64(*x),
+            None => s.serialize_str("off"),
+        }
+    }
+
+    struct NumberOrOff;
+
+    impl<'de> Visitor<'de> for NumberOrOff {
+        type Value = Option<f64>;
+
+        fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+            f.write_str("a number or \"off\"")
+        }
+        fn visit_f64<E: de::Error>(self, v: f64) -> Result<Self::Value, E> {
+            Ok(Some(v))
+        }
+        fn visit_i64<E: de::Error>(self, v: i64) -> Result<Self::Value, E> {
+            Ok(Some(v as f64))
+        }
+        fn visit_u64<E: de::Error>(self, v: u64) -> Result<Self::Value, E> {
+            Ok(Some(v as f64))
+        }
+        fn visit_str<E: de::Error>(self, v: &str) -> Result<Self::Value, E> {
+            if v == "off" {
+                Ok(None)
+            } else {
+                Err(E::invalid_value(de::Unexpected::Str(v), &self))
+            }
+        }
+        fn visit_none<E: de::Error>(self) -> Result<Self::Value, E> {
+            Ok(None)
+        }
+        fn visit_unit<E: de::Error>(self) -> Result<Self::Value, E> {
+            Ok(None)
+        }
+        fn visit_some<D: Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+            d.deserialize_any(self)
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+        d.deserialize_option(NumberOrOff)
     }
 }
 
@@ -486,6 +563,16 @@ impl LearnerParams {
         finite_non_negative("canonical.pool.eta", pool.eta)?;
         finite_non_negative("canonical.pool.omega_zero", pool.omega_zero)?;
         finite_positive("canonical.fixed.omega", self.canonical.fixed.omega)?;
+        if self.canonical.fixed.omega >= PI / self.dt {
+            return Err(ParamError::new(
+                "canonical.fixed.omega",
+                format!(
+                    "{} rad/s is not below the loop's Nyquist rate π/dt = {} rad/s",
+                    self.canonical.fixed.omega,
+                    PI / self.dt
+                ),
+            ));
+        }
         let r = &self.canonical.robust;
         if !(1..=crate::canonical::fourier::MAX_HARMONICS).contains(&r.harmonics) {
             return Err(ParamError::new(
@@ -656,6 +743,60 @@ mod tests {
         p.validate().unwrap();
         assert_eq!(p.canonical.system, CanonicalKind::Pll);
         assert_eq!(p.output.anchor, Anchor::Offset);
+        assert_eq!(p.output.fit, Fit::Global);
+        assert_eq!(p.output.memory_periods, Some(5.0));
+        assert_eq!(LearnerParams::preset(Preset::Default), p);
+    }
+
+    #[test]
+    fn a_partial_table_keeps_its_siblings_at_the_default() {
+        for text in [
+            r#"{"output": {"n": 25}}"#,
+            r#"{"canonical": {"pool": {"m": 5}}}"#,
+            r#"{"canonical": {"robust": {"yin_threshold": 0.2}}}"#,
+            r#"{"clock": {}, "feedback": {}, "derivative": {"window": 10}}"#,
+        ] {
+            let p: LearnerParams = serde_json::from_str(text).unwrap();
+            assert_eq!(p, LearnerParams::default(), "{text}");
+        }
+    }
+
+    #[test]
+    fn the_paper_preset_is_the_papers_whole_system() {
+        let p = LearnerParams::preset(Preset::Paper);
+        assert_eq!(p, LearnerParams::paper());
+        assert_eq!(p.canonical.system, CanonicalKind::Pool);
+        assert_eq!(p.output.fit, Fit::PerKernel);
+        assert_eq!(p.output.anchor, Anchor::Fixed);
+        assert_eq!(p.output.memory_periods, None);
+        assert_eq!(p.output.lambda, 0.995);
+    }
+
+    #[test]
+    fn an_unset_memory_is_written_off_and_read_back() {
+        let paper = LearnerParams::paper();
+        let json = serde_json::to_string(&paper).unwrap();
+        assert!(json.contains(r#""memory_periods":"off""#), "{json}");
+        assert_eq!(serde_json::from_str::<LearnerParams>(&json).unwrap(), paper);
+        let null: LearnerParams =
+            serde_json::from_str(r#"{"output": {"memory_periods": null}}"#).unwrap();
+        assert_eq!(null.output.memory_periods, None);
+        let int: LearnerParams =
+            serde_json::from_str(r#"{"output": {"memory_periods": 7}}"#).unwrap();
+        assert_eq!(int.output.memory_periods, Some(7.0));
+        let err = serde_json::from_str::<LearnerParams>(r#"{"output": {"memory_periods": "of"}}"#)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("\"off\""), "{err}");
+    }
+
+    #[test]
+    fn a_fixed_clock_at_or_above_nyquist_is_refused() {
+        let mut p = LearnerParams::default();
+        p.canonical.fixed.omega = PI / p.dt;
+        assert_eq!(p.validate().unwrap_err().key, "canonical.fixed.omega");
+        p.canonical.fixed.omega = 0.99 * PI / p.dt;
+        p.validate().unwrap();
     }
 
     #[test]

@@ -227,14 +227,15 @@ fn fig10_halving_carries_the_learned_shape_over_without_a_jump() {
 
 #[test]
 fn the_global_fit_replays_multi_harmonic_waveforms_far_better_than_per_kernel_weights() {
-    // The robust default on Figs. 4, 7 and 9 (clean and noisy), the weights fitted per kernel or
-    // over all kernels at once. Measured (replay error, % of the RMS, per kernel → global):
+    // The robust system on Figs. 4, 7 and 9 (clean and noisy), the weights fitted per kernel or
+    // over all kernels at once (the default). Measured (replay error, % of the RMS, per kernel → global):
     // fig4 19.3 → 1.2, fig7 6.3 → 0.13, fig9 27 → 2.2–3.6; noisy 21.7 → 6.8, 7.4 → 3.0,
     // 27 → 4.3–5.2 (`SURVEY_FIT=global` in tests/survey.rs prints every case).
     for signal in [Signal::Fig4, Signal::Fig7, Signal::Fig9] {
         for noise in [0.0, 0.1] {
             let case = Case::new(signal, Variation::Plain, noise);
             let mut params = robust_params(3);
+            params.output.fit = rhythm_learner::params::Fit::PerKernel;
             let per_kernel = measure(&case, &params, 7).replay_error;
             params.output.fit = rhythm_learner::params::Fit::Global;
             let global = measure(&case, &params, 7).replay_error;

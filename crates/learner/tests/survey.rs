@@ -1,7 +1,8 @@
 //! A survey of the canonical systems over every case of the robust-default issue, printed as a
 //! table: `cargo test --release -p rhythm-learner --test survey -- --ignored --nocapture`.
 //! It asserts nothing; `tests/robust.rs` holds the bounds. `SURVEY_SYSTEM=pool|fourier` surveys
-//! another canonical system, `SURVEY_FIT=global` the global fit of the weights, `SURVEY_SEEDS=n`
+//! another canonical system, `SURVEY_FIT=per_kernel|global` that fit of the weights (otherwise the
+//! system's own: the default's global fit, the pool's per-kernel one), `SURVEY_SEEDS=n`
 //! the number of random initial frequencies, `SURVEY_FILTER=text` the cases whose name has it,
 //! `SURVEY_SUMMARY=1` one line of worst figures per case.
 
@@ -25,12 +26,13 @@ fn survey() {
         Ok("fourier") => CanonicalKind::Fourier,
         _ => CanonicalKind::Pll,
     };
-    // SURVEY_FIT=global: the weights fitted by the global RLS instead of per kernel.
     let fit = match std::env::var("SURVEY_FIT").as_deref() {
-        Ok("global") => Fit::Global,
-        _ => Fit::PerKernel,
+        Ok("global") => Some(Fit::Global),
+        Ok("per_kernel") => Some(Fit::PerKernel),
+        _ => None,
     };
-    println!("canonical system: {system:?}, fit: {fit:?}");
+    let shown = fit.unwrap_or(system_params(system, 0).output.fit);
+    println!("canonical system: {system:?}, fit: {shown:?}");
     println!(
         "{:<34} {:>7} {:>7} {:>9} {:>7} {:>7} {:>8} {:>8} {:>6}",
         "case", "endErr%", "inst%", "lock s", "lockEnd", "maxStep", "replay%", "batch%", "ratio"
@@ -44,7 +46,9 @@ fn survey() {
         let mut worst = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0usize);
         for seed in seeds(n) {
             let mut params = system_params(system, seed);
-            params.output.fit = fit;
+            if let Some(fit) = fit {
+                params.output.fit = fit;
+            }
             let o = measure(&case, &params, 7);
             let due = case.lock_deadlines();
             let late = o

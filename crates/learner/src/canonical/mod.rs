@@ -31,7 +31,13 @@ impl Canonical {
         match params.canonical.system {
             CanonicalKind::Pool => {
                 let p = &params.canonical.pool;
-                Canonical::Pool(pool::Pool::new(&params.omega0(), p.k, p.eta, p.omega_zero))
+                Canonical::Pool(pool::Pool::new(
+                    &params.omega0(),
+                    p.k,
+                    p.eta,
+                    p.omega_zero,
+                    params.dt,
+                ))
             }
             CanonicalKind::Fixed => {
                 let f = &params.canonical.fixed;
@@ -87,10 +93,12 @@ impl Canonical {
     }
 
     /// Whether Ω and Φ can be trusted; weight learning pauses while not locked.
-    /// The paper's pool has no such notion and is always locked.
+    /// The paper's pool has no such notion: it counts as locked while its Ω is above the offset
+    /// and below the Nyquist rate; the fixed clock (validated below it) always is.
     pub fn locked(&self) -> bool {
         match self {
-            Canonical::Pool(_) | Canonical::Fixed(_) => true,
+            Canonical::Pool(p) => p.locked(),
+            Canonical::Fixed(_) => true,
             Canonical::Robust(r) => r.locked(),
         }
     }

@@ -13,11 +13,14 @@
 //! `tests/canonical.rs` check that this reaches the same frequencies as a fine RK4 integration.
 //! Ω is |ω| of the chosen oscillator, and Φ its phase, taken with the sign of ω so that Φ always
 //! advances. This is the faithful system, fragile in the ways the robust default fixes: it will
-//! pick an oscillator whose α is near zero, and Φ jumps when the choice flips.
+//! pick an oscillator whose α is near zero, and Φ jumps when the choice flips. It reports lock
+//! while the chosen frequency is a frequency the loop can represent: above the offset threshold
+//! and below the Nyquist rate π/dt of the learning step (an oscillator driven beyond it follows
+//! an alias, not the input).
 
 use crate::fastmath::sin_cos;
 use crate::phase::wrap;
-use std::f64::consts::TAU;
+use std::f64::consts::{PI, TAU};
 
 /// M oscillators, their amplitudes, and the logic block's current choice.
 #[derive(Debug, Clone)]
@@ -32,13 +35,16 @@ pub struct Pool {
     k: f64,
     eta: f64,
     omega_zero: f64,
+    /// π/dt of the learning step, rad/s.
+    nyquist: f64,
     chosen: usize,
     e: f64,
 }
 
 impl Pool {
-    /// A pool started at phases 0, amplitudes 0 and the given initial frequencies ω0 (rad/s).
-    pub fn new(omega0: &[f64], k: f64, eta: f64, omega_zero: f64) -> Self {
+    /// A pool started at phases 0, amplitudes 0 and the given initial frequencies ω0 (rad/s),
+    /// stepped every `dt` s.
+    pub fn new(omega0: &[f64], k: f64, eta: f64, omega_zero: f64, dt: f64) -> Self {
         let m = omega0.len();
         assert!(m >= 1, "the pool needs at least one oscillator");
         let mut pool = Self {
@@ -51,6 +57,7 @@ impl Pool {
             k,
             eta,
             omega_zero,
+            nyquist: PI / dt,
             chosen: 0,
             e: 0.0,
         };
@@ -126,6 +133,13 @@ impl Pool {
         }
     }
 
+    /// Whether Ω is a frequency of the input: above the offset threshold and below the Nyquist
+    /// rate π/dt.
+    pub fn locked(&self) -> bool {
+        let omega = self.omega();
+        omega > self.omega_zero && omega < self.nyquist
+    }
+
     /// Index of the chosen oscillator.
     pub fn chosen(&self) -> usize {
         self.chosen
@@ -158,22 +172,33 @@ mod tests {
 
     #[test]
     fn logic_block_picks_the_lowest_non_zero_frequency() {
-        let pool = Pool::new(&[0.1, 9.0, -3.0, 7.0], 20.0, 1.0, 0.5);
+        let pool = Pool::new(&[0.1, 9.0, -3.0, 7.0], 20.0, 1.0, 0.5, 0.01);
         assert_eq!(pool.chosen(), 2);
         assert_eq!(pool.omega(), 3.0);
     }
 
     #[test]
     fn phase_advances_for_a_negative_frequency() {
-        let mut pool = Pool::new(&[-3.0], 20.0, 1.0, 0.5);
+        let mut pool = Pool::new(&[-3.0], 20.0, 1.0, 0.5, 0.01);
         let before = pool.phase();
         pool.free_run(0.01);
         assert!((wrap(pool.phase() - before) - 0.03).abs() < 1e-12);
     }
 
     #[test]
+    fn no_lock_at_or_beyond_the_nyquist_rate() {
+        let dt = 0.01;
+        assert!(Pool::new(&[3.0], 20.0, 1.0, 0.5, dt).locked());
+        assert!(Pool::new(&[0.99 * PI / dt], 20.0, 1.0, 0.5, dt).locked());
+        assert!(!Pool::new(&[PI / dt], 20.0, 1.0, 0.5, dt).locked());
+        assert!(!Pool::new(&[1939.0], 20.0, 1.0, 0.5, dt).locked());
+        // Only the offset: nothing above the threshold to lock on.
+        assert!(!Pool::new(&[0.1], 20.0, 1.0, 0.5, dt).locked());
+    }
+
+    #[test]
     fn free_run_is_eq_6() {
-        let mut pool = Pool::new(&[2.0], 20.0, 1.0, 0.5);
+        let mut pool = Pool::new(&[2.0], 20.0, 1.0, 0.5, 0.01);
         for _ in 0..100 {
             pool.free_run(0.01);
         }

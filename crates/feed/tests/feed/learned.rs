@@ -57,8 +57,10 @@ fn learned(shape: Shape, params: HandParams, seed: u64) -> Learner {
 
 #[test]
 fn a_wandering_hand_is_replayed_in_its_own_shape() {
-    // 16 seeds of each shape. Measured, replayed shape error mean / worst: figure-8 5.7 % / 13.7 %
-    // with the wander, 2.0 % worst without; circle 1.2 % / 2.7 %, 0.3 % without. (The learning
+    // 16 seeds of each shape. Measured with the default (global) fit, replayed shape error mean /
+    // worst: figure-8 4.3 % / 12.4 % with the wander, 0.08 % worst without; circle 1.2 % / 2.8 %,
+    // 0.25 % without (the per-kernel fit: 5.7 % / 13.7 %, 2.0 %; 1.2 % / 2.7 %, 0.3 %). The bounds
+    // were set for the per-kernel fit and are kept. (The learning
     // error, input − y while learning, is larger with the wander: y follows a hand that keeps
     // changing with the output system's lag, but what is learned is the shape.)
     let params = HandParams::default();

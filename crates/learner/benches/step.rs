@@ -1,7 +1,8 @@
 //! Cost of one learner tick: learning and replay, one DOF and 64 DOF, of the shipped default
-//! (`default`, whatever it is), of each canonical system with the default's other settings, and
-//! of the paper's whole system (`paper`); and one DOF of the default for N = 10, 25, 50 kernels
-//! with each fit of the weights.
+//! (`default`, whatever it is), of each canonical system with the default's other settings but
+//! the per-kernel fit (so that the systems compare with each other and with earlier figures), and
+//! of the paper's whole system (`paper`); and one DOF of the PLL for N = 10, 25, 50 kernels with
+//! each fit of the weights.
 //!
 //! `cargo bench -p rhythm-learner --bench step`. The learner keeps learning a periodic signal
 //! across iterations (as in the daemon), so every iteration is a steady-state tick.
@@ -59,6 +60,7 @@ fn bench_steps(c: &mut Criterion) {
     ] {
         let mut params = LearnerParams::default();
         params.canonical.system = system;
+        params.output.fit = Fit::PerKernel;
         bench_system(c, name, &params, &[1, 64]);
     }
     bench_system(c, "paper", &LearnerParams::paper(), &[1, 64]);

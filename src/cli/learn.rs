@@ -88,7 +88,7 @@ pub fn run(args: LearnArgs) -> Result<()> {
         let (sum, count) = tail[d];
         // On a shared clock, the DOF's own frequency as a ratio of the clock's fundamental.
         let ratio = match learner.ratio(d) {
-            Some(k) if learner.n_clocks() < names.len() => format!(" (this DOF at {k:.3} × Ω)"),
+            Some(k) if learner.n_clocks() < names.len() => format!(" (this DOF at {k} of Ω)"),
             _ => String::new(),
         };
         println!(

@@ -23,6 +23,8 @@ use crate::kernels::{Activation, Kernels};
 use crate::output::{Gains, OutputSystem};
 use crate::params::{Anchor, LearnerParams, ParamError};
 use crate::phase::{ClockSample, History, wrap, wrap_pi};
+use crate::ratio::Ratio;
+use crate::tempo::Tempo;
 
 /// What the learner does with each tick.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -90,6 +92,8 @@ pub(crate) struct Clock {
     pub(crate) offset: f64,
     /// Ω of replay, modulable.
     pub(crate) replay_omega: f64,
+    /// The tempo of the last locked periods, which a replay starts at.
+    tempo: Tempo,
     /// The coupling term b Σ_j sin(Φ_j − Φ_i) of this replay tick, eqs. (20)–(21), computed from
     /// every clock's phase at the tick's start before any clock advances.
     pull: f64,
@@ -126,6 +130,12 @@ impl Clock {
     /// The tick being stepped.
     fn current(&self) -> &Tick {
         self.ticks.get(0)
+    }
+
+    /// Ω that a replay starts at: the tempo of the last locked periods, or the canonical
+    /// system's Ω before a whole period was locked.
+    pub(crate) fn learned_omega(&self) -> f64 {
+        self.tempo.mean(self.omega).unwrap_or(self.omega)
     }
 }
 
@@ -263,6 +273,7 @@ impl Learner {
                     locked: canonical.locked(),
                     offset: 0.0,
                     replay_omega: canonical.omega(),
+                    tempo: Tempo::new(1.0 / robust.min_frequency, params.dt),
                     pull: 0.0,
                     idle_ticks: 0,
                     canonical,
@@ -350,7 +361,7 @@ impl Learner {
         match mode {
             Mode::Replay => {
                 for c in self.clocks.iter_mut() {
-                    c.replay_omega = c.omega;
+                    c.replay_omega = c.learned_omega();
                 }
                 for d in self.dofs.iter_mut() {
                     d.replay_g = d.out.g;
@@ -426,6 +437,10 @@ impl Learner {
             c.phase = wrap(c.canonical.phase() + c.offset);
             c.locked = c.canonical.locked();
             c.remap = c.canonical.take_remap();
+            if c.remap.is_some() {
+                c.tempo.clear();
+            }
+            c.tempo.push(c.phase, c.locked);
             c.settle = if c.remap.is_some() {
                 self.delay + 1
             } else {
@@ -706,15 +721,26 @@ impl Learner {
         self.dofs[dof].out.scale
     }
 
-    /// DOF `dof`'s frequency as a multiple of its clock's fundamental, from its own period
-    /// (e.g. 2 for the y of a figure-8 on a common clock); None while unknown or for a DOF alone
-    /// on its clock (where it is 1).
-    pub fn ratio(&self, dof: usize) -> Option<f64> {
+    /// DOF `dof`'s frequency as a ratio of its clock's fundamental (e.g. 2:1 for the y of a
+    /// figure-8 on a common clock): its own period against the clock's, read as the nearest
+    /// small fraction ([`Ratio::nearest`]). None while either period is unknown, when the ratio
+    /// is no small fraction, and for a DOF alone on its clock (where it is 1:1).
+    pub fn ratio(&self, dof: usize) -> Option<Ratio> {
         let c = &self.clocks[self.dofs[dof].clock];
         let k = c.members.iter().position(|&m| m == dof)?;
         let own = c.member_periods.get(k)?.estimate().period?;
-        let omega = self.omega(self.dofs[dof].clock);
-        (omega > 0.0).then(|| std::f64::consts::TAU / omega / own)
+        let fundamental = c
+            .canonical
+            .period()
+            .or_else(|| (c.omega > 0.0).then(|| std::f64::consts::TAU / c.omega))?;
+        Ratio::nearest(fundamental / own)
+    }
+
+    /// Ω that a replay of clock `clock` starts at: the tempo of its last
+    /// [`crate::tempo::TEMPO_PERIODS`] locked periods (the canonical system's Ω before a whole
+    /// period was locked).
+    pub fn learned_omega(&self, clock: usize) -> f64 {
+        self.clocks[clock].learned_omega()
     }
 
     /// Ω of replay for clock `clock`.

@@ -34,9 +34,11 @@ pub mod output;
 pub mod params;
 pub mod phase;
 pub mod primitive;
+pub mod ratio;
 pub mod recognize;
 pub mod rls;
 pub mod signals;
+pub mod tempo;
 
 pub use learner::{Learner, Mode, StepError};
 pub use params::{LearnerParams, ParamError};

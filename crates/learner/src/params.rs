@@ -151,6 +151,9 @@ pub struct RobustParams {
     pub yin_threshold: f64,
     /// The input counts as periodic while d' at the period is below this.
     pub lock_aperiodicity: f64,
+    /// A wandering input (a person's tempo, a heart's rate: no two cycles alike) counts as
+    /// periodic while d' at its mean period, over a few periods, is below this.
+    pub wander_aperiodicity: f64,
     /// Relative disagreement between oscillator and supervisor tolerated while locked.
     pub lock_tolerance: f64,
     /// Supervisor evaluations (5 per second) that a correction must persist before it is applied.
@@ -171,6 +174,7 @@ impl Default for RobustParams {
             max_frequency: 6.0,
             yin_threshold: 0.2,
             lock_aperiodicity: 0.3,
+            wander_aperiodicity: 0.55,
             lock_tolerance: 0.08,
             confirm: 3,
             phase_margin: 0.2,
@@ -520,6 +524,10 @@ impl LearnerParams {
         for (key, v) in [
             ("canonical.robust.yin_threshold", r.yin_threshold),
             ("canonical.robust.lock_aperiodicity", r.lock_aperiodicity),
+            (
+                "canonical.robust.wander_aperiodicity",
+                r.wander_aperiodicity,
+            ),
             ("canonical.robust.lock_tolerance", r.lock_tolerance),
             ("canonical.robust.phase_margin", r.phase_margin),
         ] {

@@ -59,6 +59,11 @@ impl<T: Clone> History<T> {
         }
     }
 
+    /// The number of records held.
+    pub fn capacity(&self) -> usize {
+        self.ring.len()
+    }
+
     /// Makes the oldest record the newest and returns it, to be overwritten in place.
     pub fn advance(&mut self) -> &mut T {
         self.head += 1;

@@ -253,7 +253,11 @@ impl Learner {
                 .clocks
                 .iter()
                 .map(|c| ClockState {
-                    omega: if replaying { c.replay_omega } else { c.omega },
+                    omega: if replaying {
+                        c.replay_omega
+                    } else {
+                        c.learned_omega()
+                    },
                     phase: c.phase,
                 })
                 .collect(),

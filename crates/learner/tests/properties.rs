@@ -429,7 +429,7 @@ fn a_figure8_on_a_common_clock_replays_10_minutes_without_drift_between_dof() {
         "y at x's crossings spread over {} (common clock)",
         spread(&common)
     );
-    let ratio = l.ratio(1).expect("y's ratio is known");
+    let ratio = l.ratio(1).expect("y's ratio is known").value();
     assert!(
         (ratio - 2.0).abs() < 0.05,
         "y runs at {ratio} × the common fundamental"
@@ -519,7 +519,7 @@ fn the_common_clock_finds_a_3_to_4_ratio_and_replays_both_dof_on_one_phase() {
         "locked {}, learning errors {errors:?}",
         l.locked(0)
     );
-    let (rx, ry) = (l.ratio(0).unwrap(), l.ratio(1).unwrap());
+    let (rx, ry) = (l.ratio(0).unwrap().value(), l.ratio(1).unwrap().value());
     assert!(
         (rx - 3.0).abs() < 0.06 && (ry - 4.0).abs() < 0.08,
         "ratios {rx} and {ry}"

@@ -77,6 +77,14 @@ impl Canonical {
         }
     }
 
+    /// The fundamental period the system's own supervisor measures, s, if it has one.
+    pub fn period(&self) -> Option<f64> {
+        match self {
+            Canonical::Robust(r) => r.period(),
+            Canonical::Pool(_) | Canonical::Fixed(_) => None,
+        }
+    }
+
     /// The phase Φ in [0, 2π).
     pub fn phase(&self) -> f64 {
         match self {

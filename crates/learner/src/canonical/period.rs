@@ -16,6 +16,48 @@
 //! The period is then measured again at the dip of its highest multiple in range, k times more
 //! finely: a 5 Hz fundamental spans only 5 decimated samples, its twentieth multiple 100.
 
+/// When two dips of d' repeat as well as each other: the shortest lag among the dips that repeat
+/// as well as the deepest is the period. A signal that repeats approximately at one period and
+/// exactly at a multiple of it (a walk's steps and its strides) reads as the multiple when the
+/// multiple's dip is deeper by more than the margin.
+///
+/// A clean input's d' is near 0 at every multiple of its period and differs between them by
+/// the lag's quantisation: its margin is absolute ([`MARGIN`]). A person's or a heart's d' is
+/// large at every multiple (no two cycles alike): its margin is relative ([`RELATIVE_MARGIN`]
+/// of the deepest, plus [`FLOOR`]). Hysteresis about the period chosen last ([`HOLD`], of the
+/// same kind) keeps a reading near the boundary from alternating between a period and its
+/// multiple: it is kept while it repeats within the margin plus the hysteresis, and left for a
+/// shorter one only when that repeats within the margin less the hysteresis.
+pub const MARGIN: f64 = 0.1;
+/// The absolute hysteresis of [`MARGIN`].
+pub const HOLD: f64 = 0.05;
+/// The relative margin, of the deepest dip's d'.
+pub const RELATIVE_MARGIN: f64 = 0.15;
+/// The relative hysteresis of [`RELATIVE_MARGIN`].
+pub const RELATIVE_HOLD: f64 = 0.05;
+/// The absolute part of the relative margin: d' below it is as good as exact.
+pub const FLOOR: f64 = 0.02;
+
+/// Which margin a supervisor judges dips by (see [`MARGIN`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Margin {
+    /// [`MARGIN`] and [`HOLD`], absolute: for clean input.
+    Absolute,
+    /// [`RELATIVE_MARGIN`] and [`RELATIVE_HOLD`] of the deepest dip, plus [`FLOOR`]: for input
+    /// whose cycles all differ.
+    Relative,
+}
+
+impl Margin {
+    /// The largest d' that repeats as well as `deepest`, with the hysteresis `hold` (−1, 0, +1).
+    fn bound(self, deepest: f64, hold: f64) -> f64 {
+        match self {
+            Margin::Absolute => deepest + MARGIN + hold * HOLD,
+            Margin::Relative => deepest * (1.0 + RELATIVE_MARGIN + hold * RELATIVE_HOLD) + FLOOR,
+        }
+    }
+}
+
 /// What the supervisor concludes from the last few seconds.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PeriodEstimate {
@@ -54,6 +96,7 @@ pub struct PeriodSupervisor {
     rho: f64,
     min_lag: usize,
     threshold: f64,
+    margin: Margin,
     evaluate_every: usize,
     since_evaluation: usize,
     /// Scratch for d'.
@@ -96,6 +139,7 @@ impl PeriodSupervisor {
             rho: (-dt_dec / window).exp(),
             min_lag,
             threshold,
+            margin: Margin::Absolute,
             // Five times a second.
             evaluate_every: ((0.2 / dt_dec).round() as usize).max(1),
             since_evaluation: 0,
@@ -107,6 +151,19 @@ impl PeriodSupervisor {
             },
         }
     }
+
+    /// The same supervisor judging dips by `margin`.
+    pub fn with_margin(mut self, margin: Margin) -> Self {
+        self.margin = margin;
+        self
+    }
+
+    /// The estimate before anything was found.
+    pub const NONE: PeriodEstimate = PeriodEstimate {
+        period: None,
+        aperiodicity: 1.0,
+        activity: 0.0,
+    };
 
     /// The latest estimate.
     pub fn estimate(&self) -> PeriodEstimate {
@@ -207,6 +264,51 @@ impl PeriodSupervisor {
         i as f64 + 1.0 + shift
     }
 
+    /// The lag index of the period and d' there, by the rule of the module's documentation: of
+    /// the dips of d' (its local minima at lags of at least the shortest period) below the
+    /// threshold, the shortest that repeats as well as the deepest by the supervisor's
+    /// [`Margin`], with its hysteresis about the period chosen at the last evaluation. Without a dip below the
+    /// threshold: no period, and the smallest d' as the aperiodicity.
+    fn choose(&self, lags: usize) -> (Option<usize>, f64) {
+        let dn = &self.dn[..lags];
+        let lo = self.min_lag - 1;
+        let is_dip = |i: usize| i > lo && i + 1 < lags && dn[i] <= dn[i - 1] && dn[i] < dn[i + 1];
+        let deepest = (lo..lags.saturating_sub(1)).min_by(|&a, &b| dn[a].total_cmp(&dn[b]));
+        let Some(deepest) = deepest else {
+            return (None, 1.0);
+        };
+        let floor = dn[deepest];
+        if floor >= self.threshold {
+            return (None, floor);
+        }
+        // The deepest dip itself (the minimum over the range may sit at its edge).
+        let best = (lo..lags)
+            .filter(|&i| is_dip(i) && dn[i] < self.threshold)
+            .min_by(|&a, &b| dn[a].total_cmp(&dn[b]));
+        let Some(best) = best else {
+            return (None, floor);
+        };
+        let good = |i: usize, hold: f64| is_dip(i) && dn[i] <= self.margin.bound(dn[best], hold);
+        let shortest = (lo..lags).find(|&i| good(i, 0.0)).unwrap_or(best);
+        // Hysteresis about the previous reading: it is kept while it repeats within the margin
+        // plus the hysteresis, unless a shorter period repeats within the margin less it (the
+        // previous reading was a multiple of that one).
+        if let Some(previous) = self.estimate.period {
+            let lag = previous / self.dt_dec;
+            let near =
+                ((0.85 * lag) as usize).max(lo + 1)..=((1.15 * lag).ceil() as usize).min(lags - 1);
+            let held = near
+                .filter(|&i| good(i, 1.0))
+                .min_by(|&a, &b| dn[a].total_cmp(&dn[b]));
+            if let Some(i) = held {
+                let shorter = (lo..i).find(|&j| (j as f64) < 0.85 * i as f64 && good(j, -1.0));
+                let chosen = shorter.unwrap_or(i);
+                return (Some(chosen), dn[chosen]);
+            }
+        }
+        (Some(shortest), dn[shortest])
+    }
+
     fn evaluate(&mut self) {
         // Lags up to two thirds of the history: each lag's sum is divided by the weight of the
         // terms it has summed, (1 − ρ^m)/(1 − ρ) after m terms, so that a long lag with fewer terms
@@ -237,25 +339,7 @@ impl PeriodSupervisor {
         } else {
             0.0
         };
-        // First lag (≥ the shortest period) below the threshold, then down to its local minimum.
-        let first = (self.min_lag - 1..lags - 1).find(|&i| self.dn[i] < self.threshold);
-        let best = match first {
-            Some(mut i) => {
-                while i + 1 < lags - 1 && self.dn[i + 1] < self.dn[i] {
-                    i += 1;
-                }
-                Some(i)
-            }
-            None => None,
-        };
-        let (index, aperiodicity) = match best {
-            Some(i) => (Some(i), self.dn[i]),
-            None => {
-                let deepest =
-                    (self.min_lag - 1..lags - 1).min_by(|&a, &b| self.dn[a].total_cmp(&self.dn[b]));
-                (None, deepest.map_or(1.0, |i| self.dn[i]))
-            }
-        };
+        let (index, aperiodicity) = self.choose(lags);
         let period = index.filter(|&i| i > 0 && i + 1 < lags).map(|i| {
             let first = self.dip(i);
             // A periodic signal dips again at every multiple of its period: the dip at the
@@ -276,7 +360,7 @@ impl PeriodSupervisor {
                 let j = (lo - 1..hi)
                     .min_by(|&a, &b| self.dn[a].total_cmp(&self.dn[b]))
                     .unwrap_or(centre - 1);
-                if j > 0 && self.dn[j] < self.threshold {
+                if j > 0 && self.dn[j] < self.margin.bound(aperiodicity, 0.0).min(self.threshold) {
                     refined = self.dip(j) / k as f64;
                     break;
                 }

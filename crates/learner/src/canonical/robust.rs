@@ -17,7 +17,7 @@
 use super::demod::Demodulator;
 use super::fourier::AdaptiveFourier;
 use super::normalize::Normalizer;
-use super::period::PeriodSupervisor;
+use super::period::{Margin, PeriodEstimate, PeriodSupervisor};
 use crate::anchor::PeriodMean;
 use crate::params::RobustParams;
 use crate::phase::{wrap, wrap_pi};
@@ -29,6 +29,16 @@ use std::f64::consts::TAU;
 /// 8.4 %/20.7 % at 2 per cycle, 5.7 %/13.7 % at 8, 5.5 %/12.8 % at 20; steady frequency drifts
 /// fare worse the higher it is (tests/robust.rs `SHORT_OF`).
 const KAPPA: f64 = 8.0;
+
+/// The windows of the two period supervisors, in periods of the fundamental found: the steady one
+/// averages the cycle-to-cycle wander of a person's tempo or a heart's rate, the quick one
+/// notices a new tempo within a couple of periods.
+const STEADY_PERIODS: f64 = 4.0;
+const QUICK_PERIODS: f64 = 1.5;
+
+/// The steady supervisor forgets its window when the quick one's period differs from its own by
+/// more than this (relative): the tempo changed.
+const NEW_TEMPO: f64 = 0.15;
 
 /// A gap in the input of this many periods or more restarts the windows (see `restart`).
 const RESTART_AFTER: f64 = 0.125;
@@ -124,7 +134,14 @@ pub struct Robust {
     /// time-invariant filter (so the period is untouched), for the supervisor and the PLL.
     detrend: PeriodMean,
     detrend_len: f64,
+    /// The period supervisor over a few periods (the mean period, steady on a signal whose
+    /// period wanders), and a quick one over a period and a half (which notices a new tempo).
     supervisor: PeriodSupervisor,
+    quick: PeriodSupervisor,
+    /// The estimate in use, from [`Robust::consult`], and whether it is the steady one's (the
+    /// input does not repeat clearly over a period and a half).
+    estimate: PeriodEstimate,
+    wandering: bool,
     osc: Oscillator,
     /// The phase handed out and its offset from the oscillator's.
     phase: f64,
@@ -184,8 +201,19 @@ impl Robust {
                 1.0 / params.max_frequency,
                 max_period,
                 2.0,
+                params.wander_aperiodicity,
+            )
+            .with_margin(Margin::Relative),
+            quick: PeriodSupervisor::new(
+                dt,
+                4,
+                1.0 / params.max_frequency,
+                max_period,
+                2.0,
                 params.yin_threshold,
             ),
+            estimate: PeriodSupervisor::NONE,
+            wandering: false,
             osc,
             phase: 0.0,
             delta: 0.0,
@@ -218,6 +246,10 @@ impl Robust {
         self.detrend.push(y);
         let x = y - self.detrend.mean(self.detrend_len);
         let evaluated = self.supervisor.push(x);
+        self.quick.push(x);
+        if evaluated {
+            self.consult();
+        }
         // The oscillator's time scale: its smoothed frequency, within the supervisor's band.
         let cycles = self.omega_band() / TAU;
         match &mut self.osc {
@@ -253,6 +285,17 @@ impl Robust {
                         *rate += dt * wn * wn * error;
                     }
                     *reference += dt * (2.0 * wn * error + *rate);
+                    // On a wandering input the loop measures each period, the steady supervisor
+                    // the mean period over a few: a loop beyond half the lock tolerance from it
+                    // follows the cycle-to-cycle noise of its own measurement, not the tempo.
+                    if let Some(mean) = self.reference.filter(|_| self.wandering) {
+                        let band = 0.5 * self.params.lock_tolerance * mean;
+                        let clamped = reference.clamp(mean - band, mean + band);
+                        if clamped != *reference {
+                            *reference = clamped;
+                            *rate = 0.0;
+                        }
+                    }
                 }
             }
         }
@@ -265,6 +308,39 @@ impl Robust {
         self.track(dt);
     }
 
+    /// Takes the quick supervisor's estimate while the input repeats clearly over its short
+    /// window (d' at the period below `lock_aperiodicity`), and the steady one's otherwise: a clean signal is
+    /// followed as it changes, a wandering one by its mean period. When the quick one finds a
+    /// period far from the steady one's ([`NEW_TEMPO`]), the tempo changed and the steady
+    /// supervisor forgets its window, which mixes the old tempo with the new.
+    fn consult(&mut self) {
+        let steady = self.supervisor.estimate();
+        let quick = self.quick.estimate();
+        let clear = self.params.lock_aperiodicity;
+        self.wandering = !(quick.period.is_some() && quick.aperiodicity < clear);
+        self.estimate = match quick.period {
+            Some(fresh) if quick.aperiodicity < clear => {
+                if steady
+                    .period
+                    .is_some_and(|p| (p / fresh - 1.0).abs() > NEW_TEMPO)
+                {
+                    self.supervisor.reset();
+                }
+                quick
+            }
+            _ => steady,
+        };
+    }
+
+    /// The d' below which the estimate in use counts as periodic.
+    fn aperiodicity_bound(&self) -> f64 {
+        if self.wandering {
+            self.params.wander_aperiodicity
+        } else {
+            self.params.lock_aperiodicity
+        }
+    }
+
     /// After a gap in the input (a replay, or a demonstration that stopped): the windows of the
     /// period supervisor and of the phase detector held a signal that does not continue into
     /// the new one, so they start afresh; Ω, the loop's reference and the phase run on, and the
@@ -274,6 +350,8 @@ impl Robust {
     /// off 15 s later on a hand-like figure-8, while the lock held.
     fn restart(&mut self) {
         self.supervisor.reset();
+        self.quick.reset();
+        self.estimate = PeriodSupervisor::NONE;
         if let Oscillator::Pll {
             demod,
             reference,
@@ -326,11 +404,11 @@ impl Robust {
     }
 
     fn verdict(&self) -> Verdict {
-        let e = self.supervisor.estimate();
+        let e = self.estimate;
         let moving = self.norm.motion() > 0.1 && e.activity > 0.1;
         let Some(period) = e
             .period
-            .filter(|_| moving && e.aperiodicity < self.params.lock_aperiodicity)
+            .filter(|_| moving && e.aperiodicity < self.aperiodicity_bound())
         else {
             return Verdict::Aperiodic;
         };
@@ -373,8 +451,7 @@ impl Robust {
     fn supervise(&mut self) {
         // A period that agrees with the loop's frequency while the fundamental is missing from
         // the signal: the phase is read from the harmonic that carries it.
-        if let (Some(period), Oscillator::Pll { demod, .. }) =
-            (self.supervisor.estimate().period, &mut self.osc)
+        if let (Some(period), Oscillator::Pll { demod, .. }) = (self.estimate.period, &mut self.osc)
             && (self.omega_mean * period / TAU - 1.0).abs() < self.params.lock_tolerance
             && demod.ready()
             && demod.share() <= 0.02
@@ -382,7 +459,7 @@ impl Robust {
             demod.seek_harmonic();
         }
         let mut verdict = self.verdict();
-        let e = self.supervisor.estimate();
+        let e = self.estimate;
         // The first confident period seeds the frequency, however close the guess was, and until
         // the first lock each better estimate refines the seed.
         if let (Verdict::Agree | Verdict::Doubt, Some(period)) = (verdict, e.period) {
@@ -400,7 +477,10 @@ impl Robust {
         if let Some(period) = e.period {
             // Average over a few periods of what was found.
             self.norm.set_window((3.0 * period).clamp(1.0, 12.0));
-            self.supervisor.set_window((1.5 * period).clamp(1.0, 12.0));
+            self.supervisor
+                .set_window((STEADY_PERIODS * period).clamp(2.0, 16.0));
+            self.quick
+                .set_window((QUICK_PERIODS * period).clamp(1.0, 12.0));
         }
         // A confident period is a reference for the oscillator's frequency, unless a correction
         // of another kind is on its way.
@@ -524,6 +604,11 @@ impl Robust {
             (Verdict::Agree | Verdict::Doubt | Verdict::Aperiodic, _) => return,
         };
         self.omega_mean /= factor;
+        // The new reading is a multiple of the old frequency, which was itself off by up to the
+        // lock tolerance: the supervisor refines it as it refines a seed.
+        if self.refine_left == 0 {
+            self.refine_left = ((3.0 * TAU / self.omega_mean / 0.2).ceil() as usize).max(3);
+        }
         // The phase handed out stays where it is; the weights follow (the learner's job).
         self.delta = wrap(self.phase - self.osc.phase());
         self.remap = Some(Remap {
@@ -545,6 +630,11 @@ impl Robust {
     /// Whether Ω and Φ can be trusted.
     pub fn locked(&self) -> bool {
         self.locked
+    }
+
+    /// The supervisor's latest estimate.
+    pub fn estimate(&self) -> PeriodEstimate {
+        self.estimate
     }
 
     /// The supervisor's latest period, s.

@@ -21,7 +21,11 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("rhythm: {e:#}");
-            ExitCode::FAILURE
+            if e.downcast_ref::<cli::learn::NotUsable>().is_some() {
+                ExitCode::from(cli::learn::NOT_USABLE)
+            } else {
+                ExitCode::FAILURE
+            }
         }
     }
 }

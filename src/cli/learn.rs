@@ -21,9 +21,29 @@ pub struct LearnArgs {
     /// Where to write the per-tick trace (CSV).
     #[arg(long, value_name = "TRACE.csv")]
     pub trace: PathBuf,
+    /// Write the primitive even when it is not usable (never locked, locked too briefly,
+    /// aperiodic, out of range, too short); its `quality.verdict` says why.
+    #[arg(long)]
+    pub keep_unlocked: bool,
     #[command(flatten)]
     pub config: ConfigArgs,
 }
+
+/// The exit code of `rhythm learn` when the result is not usable (and no primitive was written,
+/// unless `--keep-unlocked`).
+pub const NOT_USABLE: u8 = 3;
+
+/// A learned result that is not usable: why, in one line.
+#[derive(Debug)]
+pub struct NotUsable(pub String);
+
+impl std::fmt::Display for NotUsable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for NotUsable {}
 
 /// Learns the demonstration and writes the primitive and the trace.
 pub fn run(args: LearnArgs) -> Result<()> {
@@ -74,8 +94,12 @@ pub fn run(args: LearnArgs) -> Result<()> {
     }
     let ticks = trace.rows();
     let primitive = learner.primitive(names);
+    let quality = learner.quality();
+    let usable = quality.verdict.usable();
     trace.commit()?;
-    primitive_file::save(&args.primitive, &primitive)?;
+    if usable || args.keep_unlocked {
+        primitive_file::save(&args.primitive, &primitive)?;
+    }
     println!(
         "learned {} DOF from {}: {ticks} ticks ({:.2} s at dt = {} s)",
         names.len(),
@@ -83,30 +107,63 @@ pub fn run(args: LearnArgs) -> Result<()> {
         ticks as f64 * params.dt,
         params.dt
     );
+    for c in 0..learner.n_clocks() {
+        let members: Vec<usize> = (0..names.len())
+            .filter(|&d| learner.clock_of(d) == c)
+            .collect();
+        let label = members
+            .iter()
+            .map(|&d| names[d].as_str())
+            .collect::<Vec<_>>()
+            .join(", ");
+        let omega = learner.learned_omega(c);
+        if learner.quality().time_to_lock.is_some() || learner.locked(c) {
+            println!(
+                "  clock of {label}: Ω = {omega:.4} rad/s ({:.4} Hz), the tempo of the last locked periods; locked at the end: {}",
+                omega / std::f64::consts::TAU,
+                if learner.locked(c) { "yes" } else { "no" }
+            );
+        } else {
+            println!("  clock of {label}: no period found (Ω is its initial guess)");
+        }
+        if members.len() > 1 {
+            let ratios = members
+                .iter()
+                .map(|&d| match learner.ratio(d) {
+                    Some(k) => format!("{} {k}", names[d]),
+                    None => format!("{} ?", names[d]),
+                })
+                .collect::<Vec<_>>()
+                .join(", ");
+            println!("    frequency ratios to the fundamental: {ratios}");
+        }
+    }
     for (d, name) in names.iter().enumerate() {
-        let omega = learner.omega(learner.clock_of(d));
         let (sum, count) = tail[d];
-        // On a shared clock, the DOF's own frequency as a ratio of the clock's fundamental.
-        let ratio = match learner.ratio(d) {
-            Some(k) if learner.n_clocks() < names.len() => format!(" (this DOF at {k} of Ω)"),
-            _ => String::new(),
-        };
         println!(
-            "  {name}: Ω = {omega:.4} rad/s ({:.4} Hz){ratio}, locked: {}, learning error RMS over the last {:.1} s: {:.4}",
-            omega / std::f64::consts::TAU,
-            if learner.locked(learner.clock_of(d)) {
-                "yes"
-            } else {
-                "no"
-            },
+            "  {name}: learning error RMS over the last {:.1} s: {:.4}",
             count as f64 * params.dt,
             (sum / count.max(1) as f64).sqrt()
         );
     }
-    println!(
-        "primitive: {}\ntrace: {}",
-        args.primitive.display(),
-        args.trace.display()
-    );
-    Ok(())
+    println!("quality: {quality}");
+    println!("trace: {}", args.trace.display());
+    if usable {
+        println!("primitive: {}", args.primitive.display());
+        Ok(())
+    } else if args.keep_unlocked {
+        println!(
+            "primitive: {} (kept although not usable: {})",
+            args.primitive.display(),
+            quality.verdict
+        );
+        Ok(())
+    } else {
+        Err(NotUsable(format!(
+            "not usable, no primitive written ({}; --keep-unlocked writes it anyway): {}",
+            args.primitive.display(),
+            quality.verdict
+        ))
+        .into())
+    }
 }

@@ -3,7 +3,7 @@
 //! [`Primitive`](rhythm_learner::Primitive) (allocating there) and gives the buffer back.
 
 use rhythm_learner::primitive::{ClockState, DofState, FORMAT, VERSION};
-use rhythm_learner::{Learner, LearnerParams, Mode, Primitive};
+use rhythm_learner::{Learner, LearnerParams, Mode, Primitive, Quality};
 
 /// One DOF of a snapshot.
 #[derive(Debug, Clone, PartialEq)]
@@ -33,6 +33,8 @@ pub struct Snapshot {
     pub dofs: Vec<DofSnapshot>,
     /// Whether the learner was replaying.
     pub replaying: bool,
+    /// What was learned, and whether it is usable.
+    pub quality: Quality,
 }
 
 impl Snapshot {
@@ -52,6 +54,7 @@ impl Snapshot {
                 })
                 .collect(),
             replaying: false,
+            quality: Quality::blank(learner.n_dof()),
         }
     }
 
@@ -74,7 +77,12 @@ impl Snapshot {
         }
         self.replaying = learner.mode() == Mode::Replay;
         for (c, slot) in self.clocks.iter_mut().enumerate() {
-            *slot = (learner.omega(c), learner.phase(c));
+            let omega = if self.replaying {
+                learner.replay_omega(c)
+            } else {
+                learner.learned_omega(c)
+            };
+            *slot = (omega, learner.phase(c));
         }
         for (d, s) in self.dofs.iter_mut().enumerate() {
             s.clock = learner.clock_of(d);
@@ -89,6 +97,7 @@ impl Snapshot {
             s.z = learner.z(d);
             s.scale = learner.scale(d);
         }
+        learner.quality_into(&mut self.quality);
         true
     }
 
@@ -118,6 +127,7 @@ impl Snapshot {
                     scale: d.scale,
                 })
                 .collect(),
+            quality: Some(self.quality.clone()),
         }
     }
 }

@@ -23,6 +23,9 @@ use crate::kernels::{Activation, Kernels};
 use crate::output::{Gains, OutputSystem};
 use crate::params::{Anchor, LearnerParams, ParamError};
 use crate::phase::{ClockSample, History, wrap, wrap_pi};
+use crate::quality::{
+    ClockRecord, DofQuality, DofRecord, MIN_LOCKED_PERIODS, MIN_SECONDS, Quality, Verdict,
+};
 use crate::ratio::Ratio;
 use crate::tempo::Tempo;
 
@@ -94,6 +97,10 @@ pub(crate) struct Clock {
     pub(crate) replay_omega: f64,
     /// The tempo of the last locked periods, which a replay starts at.
     tempo: Tempo,
+    /// Figures of the learning so far, for the primitive's quality.
+    figures: ClockRecord,
+    /// Whether the canonical system has reported a period since learning began.
+    saw_period: bool,
     /// The coupling term b Σ_j sin(Φ_j − Φ_i) of this replay tick, eqs. (20)–(21), computed from
     /// every clock's phase at the tick's start before any clock advances.
     pull: f64,
@@ -160,6 +167,8 @@ pub(crate) struct Dof {
     measured: Option<f64>,
     /// y of the last ⌊`feedback.delay`⌋ + 2 ticks (newest: the current y), for comparing with ỹ.
     past_y: History<f64>,
+    /// Figures of the fit so far, for the primitive's quality.
+    figures: DofRecord,
     /// Scratch for re-mapping the weights.
     scratch: Box<[f64]>,
     scratch_act: Activation,
@@ -199,6 +208,10 @@ pub struct Learner {
     pub(crate) dofs: Box<[Dof]>,
     mode: Mode,
     ticks: u64,
+    /// Ticks learned from a demonstration sample.
+    learn_ticks: u64,
+    /// The quality a loaded primitive carried, while nothing has been learned since.
+    pub(crate) loaded_quality: Option<Quality>,
     /// The derivative estimates are of the middle of the tick this many ticks back.
     delay: usize,
     error_decay: f64,
@@ -274,6 +287,8 @@ impl Learner {
                     offset: 0.0,
                     replay_omega: canonical.omega(),
                     tempo: Tempo::new(1.0 / robust.min_frequency, params.dt),
+                    figures: ClockRecord::default(),
+                    saw_period: false,
                     pull: 0.0,
                     idle_ticks: 0,
                     canonical,
@@ -303,6 +318,7 @@ impl Learner {
                 scale_weight: 0.0,
                 measured: None,
                 past_y: History::new(params.feedback.delay.floor() as usize + 2, out.g),
+                figures: DofRecord::default(),
                 scratch: vec![0.0; out.n].into(),
                 scratch_act: Activation::new(out.n),
             })
@@ -314,6 +330,8 @@ impl Learner {
             dofs,
             mode: Mode::Learn,
             ticks: 0,
+            learn_ticks: 0,
+            loaded_quality: None,
             delay,
             error_decay: (-params.dt / 1.0).exp(),
         })
@@ -415,6 +433,7 @@ impl Learner {
     }
 
     fn learn_tick(&mut self, demo: &[f64], dt: f64) {
+        self.learn_ticks += 1;
         for c in self.clocks.iter_mut() {
             let (before, omega) = (c.phase, c.omega);
             let sample = if c.members.len() == 1 {
@@ -441,6 +460,8 @@ impl Learner {
                 c.tempo.clear();
             }
             c.tempo.push(c.phase, c.locked);
+            c.figures.push(self.learn_ticks, c.omega, c.locked, dt);
+            c.saw_period |= c.canonical.period().is_some();
             c.settle = if c.remap.is_some() {
                 self.delay + 1
             } else {
@@ -479,6 +500,9 @@ impl Learner {
                     let f_targ = self
                         .gains
                         .target(est.y, est.yd, est.ydd, then.sample.omega, g); // (11)
+                    // The residual's running mean over about the fit's memory of five periods.
+                    let a = then.sample.omega * dt / (std::f64::consts::TAU * 5.0);
+                    d.figures.push(f_targ, d.out.forcing(&then.act), a.min(1.0));
                     d.out.learn(&then.act, f_targ, out.r);
                 }
             }
@@ -741,6 +765,83 @@ impl Learner {
     /// period was locked).
     pub fn learned_omega(&self, clock: usize) -> f64 {
         self.clocks[clock].learned_omega()
+    }
+
+    /// How good what was learned is, and whether it is usable ([`Quality`]). For a learner made
+    /// from a primitive, the primitive's quality until it learns again.
+    pub fn quality(&self) -> Quality {
+        let mut q = Quality::blank(self.n_dof());
+        self.quality_into(&mut q);
+        q
+    }
+
+    /// [`Learner::quality`] written into `q`, without allocating when `q` has one entry per DOF.
+    pub fn quality_into(&self, q: &mut Quality) {
+        if self.learn_ticks == 0
+            && let Some(loaded) = &self.loaded_quality
+        {
+            q.clone_from(loaded);
+            return;
+        }
+        let dt = self.params.dt;
+        let robust = &self.params.canonical.robust;
+        let seconds = self.learn_ticks as f64 * dt;
+        let time_to_lock = self
+            .clocks
+            .iter()
+            .map(|c| c.figures.first_lock.map(|t| t as f64 * dt))
+            .try_fold(0.0f64, |worst, t| t.map(|t| worst.max(t)));
+        let periods_locked = self
+            .clocks
+            .iter()
+            .map(|c| c.figures.cycles)
+            .fold(f64::INFINITY, f64::min);
+        let above = self
+            .clocks
+            .iter()
+            .filter(|c| c.figures.first_lock.is_none())
+            .find_map(|c| c.canonical.above_range());
+        q.verdict = if seconds < MIN_SECONDS {
+            Verdict::TooShort {
+                seconds,
+                minimum: MIN_SECONDS,
+            }
+        } else if let Some(hz) = above {
+            Verdict::AboveRange {
+                hz,
+                max_hz: robust.max_frequency,
+            }
+        } else if time_to_lock.is_none() {
+            if self.clocks.iter().any(|c| !c.saw_period) {
+                Verdict::Aperiodic {
+                    min_hz: robust.min_frequency,
+                }
+            } else {
+                Verdict::NeverLocked
+            }
+        } else if periods_locked < MIN_LOCKED_PERIODS {
+            Verdict::LockedTooShort {
+                periods: periods_locked,
+                minimum: MIN_LOCKED_PERIODS,
+            }
+        } else {
+            Verdict::Usable
+        };
+        q.seconds = seconds;
+        q.time_to_lock = time_to_lock;
+        q.periods_locked = periods_locked;
+        q.omega_spread = self
+            .clocks
+            .iter()
+            .map(|c| c.figures.spread())
+            .fold(0.0, f64::max);
+        q.dofs.resize(self.n_dof(), DofQuality::default());
+        for (out, d) in q.dofs.iter_mut().zip(self.dofs.iter()) {
+            *out = DofQuality {
+                residual: d.figures.residual(),
+                outliers: d.figures.outliers,
+            };
+        }
     }
 
     /// Ω of replay for clock `clock`.

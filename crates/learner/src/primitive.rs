@@ -17,6 +17,7 @@
 use crate::learner::{Learner, Mode};
 use crate::params::LearnerParams;
 use crate::phase::wrap;
+use crate::quality::Quality;
 use serde::{Deserialize, Serialize};
 
 /// The `format` field of every primitive.
@@ -113,6 +114,10 @@ pub struct Primitive {
     pub clocks: Vec<ClockState>,
     /// The DOF.
     pub dofs: Vec<DofState>,
+    /// How good what was learned is, and whether it is usable (absent in files written before
+    /// it was recorded).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub quality: Option<Quality>,
 }
 
 fn invalid(field: impl Into<String>, message: impl Into<String>) -> PrimitiveError {
@@ -276,6 +281,7 @@ impl Learner {
                     scale: d.out.scale,
                 })
                 .collect(),
+            quality: Some(self.quality()),
         }
     }
 
@@ -321,6 +327,7 @@ impl Learner {
             d.out.r = s.r;
             d.out.scale = s.scale;
         }
+        learner.loaded_quality = p.quality.clone();
         learner.set_mode(Mode::Replay);
         Ok(learner)
     }

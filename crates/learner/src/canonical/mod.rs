@@ -85,6 +85,14 @@ impl Canonical {
         }
     }
 
+    /// The frequency the input repeats at when that is above the range the system looks in, Hz.
+    pub fn above_range(&self) -> Option<f64> {
+        match self {
+            Canonical::Robust(r) => r.above_range(),
+            Canonical::Pool(_) | Canonical::Fixed(_) => None,
+        }
+    }
+
     /// The phase Φ in [0, 2π).
     pub fn phase(&self) -> f64 {
         match self {

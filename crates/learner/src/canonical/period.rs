@@ -375,6 +375,96 @@ impl PeriodSupervisor {
     }
 }
 
+/// Whether the input repeats faster than the range a [`PeriodSupervisor`] looks in: the same
+/// normalised difference d' at the tick's own rate, for the lags shorter than the shortest period
+/// looked for. The supervisor decimates its input, so a period shorter than its range aliases onto
+/// a longer one or a multiple of it (a 20 Hz sine sampled at 100 Hz reads as 5 Hz, an 8 Hz one as
+/// 4 Hz): this is what tells them apart.
+#[derive(Debug, Clone)]
+pub struct ShortPeriods {
+    /// The last lags + 1 samples, newest at `head`.
+    x: Box<[f64]>,
+    head: usize,
+    count: usize,
+    /// d(τ) for τ = 1..=lags (index τ − 1), exponentially forgotten.
+    d: Box<[f64]>,
+    rho: f64,
+    /// Dips are looked for at lags up to this (below the shortest period of the range).
+    longest: usize,
+    threshold: f64,
+    dt: f64,
+}
+
+impl ShortPeriods {
+    /// For samples every `dt` s and periods below 0.9 × `min_period` s, forgetting over `window`
+    /// s, with d' below `threshold` counting as repeating.
+    pub fn new(dt: f64, min_period: f64, window: f64, threshold: f64) -> Self {
+        let longest = ((0.9 * min_period / dt).floor() as usize).max(2);
+        let lags = longest + 1;
+        Self {
+            x: vec![0.0; lags + 1].into(),
+            head: 0,
+            count: 0,
+            d: vec![0.0; lags].into(),
+            rho: (-dt / window).exp(),
+            longest,
+            threshold,
+            dt,
+        }
+    }
+
+    /// Adds one sample.
+    #[inline]
+    pub fn push(&mut self, u: f64) {
+        let n = self.x.len();
+        let filled = self.count.min(self.d.len());
+        for (tau, d) in self.d[..filled].iter_mut().enumerate() {
+            let old = self.x[(self.head + n - 1 - tau) % n];
+            let diff = u - old;
+            *d = self.rho * *d + diff * diff;
+        }
+        self.head = (self.head + 1) % n;
+        self.x[(self.head + n - 1) % n] = u;
+        self.count += 1;
+    }
+
+    /// Forgets everything.
+    pub fn reset(&mut self) {
+        self.count = 0;
+        self.d.fill(0.0);
+    }
+
+    /// The frequency the input repeats at, Hz, when that is above the range: the first dip of d'
+    /// below the threshold among the short lags, refined by a parabola.
+    pub fn above_range(&self) -> Option<f64> {
+        if self.count < 4 * self.d.len() {
+            return None;
+        }
+        let mut dn = [0.0; 64];
+        let lags = self.d.len().min(dn.len());
+        let mut cumulative = 0.0;
+        for (tau, (&d, out)) in self.d[..lags].iter().zip(dn.iter_mut()).enumerate() {
+            cumulative += d;
+            *out = if cumulative > 0.0 {
+                d * (tau + 1) as f64 / cumulative
+            } else {
+                1.0
+            };
+        }
+        // Index i is lag i + 1; a dip needs a neighbour on each side.
+        let i = (1..self.longest.min(lags - 1))
+            .find(|&i| dn[i] < self.threshold && dn[i] <= dn[i - 1] && dn[i] < dn[i + 1])?;
+        let (a, b, c) = (dn[i - 1], dn[i], dn[i + 1]);
+        let curvature = a - 2.0 * b + c;
+        let shift = if curvature > 0.0 {
+            (0.5 * (a - c) / curvature).clamp(-0.5, 0.5)
+        } else {
+            0.0
+        };
+        Some(1.0 / ((i as f64 + 1.0 + shift) * self.dt))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -430,6 +520,40 @@ mod tests {
             let found = e.period.unwrap();
             assert!((found * f - 1.0).abs() < 0.03, "{f} Hz: {found} s");
         }
+    }
+
+    #[test]
+    fn periods_shorter_than_the_range_are_seen_for_what_they_are() {
+        let run = |f: &dyn Fn(f64) -> f64| {
+            let mut s = ShortPeriods::new(0.01, 1.0 / 6.0, 1.0, 0.3);
+            for k in 0..500 {
+                s.push(f(k as f64 * 0.01));
+            }
+            s.above_range()
+        };
+        for hz in [8.0, 12.5, 20.0] {
+            let seen = run(&|t| (TAU * hz * t).sin()).expect("above the range");
+            assert!((seen / hz - 1.0).abs() < 0.03, "{hz} Hz seen as {seen}");
+        }
+        // In the range, with harmonics: nothing repeats at the short lags.
+        for hz in [0.5, 2.0, 5.0] {
+            let inside = run(&|t| (TAU * hz * t).sin() + 0.5 * (3.0 * TAU * hz * t).cos());
+            assert_eq!(inside, None, "{hz} Hz");
+        }
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let noise: Vec<f64> = (0..500)
+            .map(|_| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                (state >> 11) as f64 / (1u64 << 53) as f64
+            })
+            .collect();
+        assert_eq!(
+            run(&|t| noise[(t / 0.01).round() as usize]),
+            None,
+            "white noise"
+        );
     }
 
     #[test]

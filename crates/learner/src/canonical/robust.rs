@@ -17,7 +17,7 @@
 use super::demod::Demodulator;
 use super::fourier::AdaptiveFourier;
 use super::normalize::Normalizer;
-use super::period::{Margin, PeriodEstimate, PeriodSupervisor};
+use super::period::{Margin, PeriodEstimate, PeriodSupervisor, ShortPeriods};
 use crate::anchor::PeriodMean;
 use crate::params::RobustParams;
 use crate::phase::{wrap, wrap_pi};
@@ -138,6 +138,9 @@ pub struct Robust {
     /// period wanders), and a quick one over a period and a half (which notices a new tempo).
     supervisor: PeriodSupervisor,
     quick: PeriodSupervisor,
+    /// Periods shorter than the range, and the frequency of the last one seen (Hz).
+    short: ShortPeriods,
+    above: Option<f64>,
     /// The estimate in use, from [`Robust::consult`], and whether it is the steady one's (the
     /// input does not repeat clearly over a period and a half).
     estimate: PeriodEstimate,
@@ -212,6 +215,13 @@ impl Robust {
                 2.0,
                 params.yin_threshold,
             ),
+            short: ShortPeriods::new(
+                dt,
+                1.0 / params.max_frequency,
+                1.0,
+                params.lock_aperiodicity,
+            ),
+            above: None,
             estimate: PeriodSupervisor::NONE,
             wandering: false,
             osc,
@@ -247,7 +257,9 @@ impl Robust {
         let x = y - self.detrend.mean(self.detrend_len);
         let evaluated = self.supervisor.push(x);
         self.quick.push(x);
+        self.short.push(x);
         if evaluated {
+            self.above = self.short.above_range();
             self.consult();
         }
         // The oscillator's time scale: its smoothed frequency, within the supervisor's band.
@@ -351,6 +363,8 @@ impl Robust {
     fn restart(&mut self) {
         self.supervisor.reset();
         self.quick.reset();
+        self.short.reset();
+        self.above = None;
         self.estimate = PeriodSupervisor::NONE;
         if let Oscillator::Pll {
             demod,
@@ -404,6 +418,10 @@ impl Robust {
     }
 
     fn verdict(&self) -> Verdict {
+        // A period below the range aliases onto one inside it: never lock on it.
+        if self.above.is_some() {
+            return Verdict::Aperiodic;
+        }
         let e = self.estimate;
         let moving = self.norm.motion() > 0.1 && e.activity > 0.1;
         let Some(period) = e
@@ -635,6 +653,11 @@ impl Robust {
     /// The supervisor's latest estimate.
     pub fn estimate(&self) -> PeriodEstimate {
         self.estimate
+    }
+
+    /// The frequency the input repeats at when that is above the range looked in, Hz.
+    pub fn above_range(&self) -> Option<f64> {
+        self.above
     }
 
     /// The supervisor's latest period, s.

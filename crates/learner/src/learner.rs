@@ -23,6 +23,11 @@ use crate::kernels::{Activation, Kernels};
 use crate::output::{Gains, OutputSystem};
 use crate::params::{Anchor, LearnerParams, ParamError};
 use crate::phase::{ClockSample, History, wrap, wrap_pi};
+use crate::quality::{
+    ClockRecord, DofQuality, DofRecord, MIN_LOCKED_PERIODS, MIN_SECONDS, Quality, Verdict,
+};
+use crate::ratio::Ratio;
+use crate::tempo::Tempo;
 
 /// What the learner does with each tick.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -90,6 +95,12 @@ pub(crate) struct Clock {
     pub(crate) offset: f64,
     /// Ω of replay, modulable.
     pub(crate) replay_omega: f64,
+    /// The tempo of the last locked periods, which a replay starts at.
+    tempo: Tempo,
+    /// Figures of the learning so far, for the primitive's quality.
+    figures: ClockRecord,
+    /// Whether the canonical system has reported a period since learning began.
+    saw_period: bool,
     /// The coupling term b Σ_j sin(Φ_j − Φ_i) of this replay tick, eqs. (20)–(21), computed from
     /// every clock's phase at the tick's start before any clock advances.
     pull: f64,
@@ -127,6 +138,12 @@ impl Clock {
     fn current(&self) -> &Tick {
         self.ticks.get(0)
     }
+
+    /// Ω that a replay starts at: the tempo of the last locked periods, or the canonical
+    /// system's Ω before a whole period was locked.
+    pub(crate) fn learned_omega(&self) -> f64 {
+        self.tempo.mean(self.omega).unwrap_or(self.omega)
+    }
 }
 
 /// One degree of freedom: its derivative filter and output system.
@@ -150,6 +167,8 @@ pub(crate) struct Dof {
     measured: Option<f64>,
     /// y of the last ⌊`feedback.delay`⌋ + 2 ticks (newest: the current y), for comparing with ỹ.
     past_y: History<f64>,
+    /// Figures of the fit so far, for the primitive's quality.
+    figures: DofRecord,
     /// Scratch for re-mapping the weights.
     scratch: Box<[f64]>,
     scratch_act: Activation,
@@ -189,6 +208,10 @@ pub struct Learner {
     pub(crate) dofs: Box<[Dof]>,
     mode: Mode,
     ticks: u64,
+    /// Ticks learned from a demonstration sample.
+    learn_ticks: u64,
+    /// The quality a loaded primitive carried, while nothing has been learned since.
+    pub(crate) loaded_quality: Option<Quality>,
     /// The derivative estimates are of the middle of the tick this many ticks back.
     delay: usize,
     error_decay: f64,
@@ -263,6 +286,9 @@ impl Learner {
                     locked: canonical.locked(),
                     offset: 0.0,
                     replay_omega: canonical.omega(),
+                    tempo: Tempo::new(1.0 / robust.min_frequency, params.dt),
+                    figures: ClockRecord::default(),
+                    saw_period: false,
                     pull: 0.0,
                     idle_ticks: 0,
                     canonical,
@@ -292,6 +318,7 @@ impl Learner {
                 scale_weight: 0.0,
                 measured: None,
                 past_y: History::new(params.feedback.delay.floor() as usize + 2, out.g),
+                figures: DofRecord::default(),
                 scratch: vec![0.0; out.n].into(),
                 scratch_act: Activation::new(out.n),
             })
@@ -303,6 +330,8 @@ impl Learner {
             dofs,
             mode: Mode::Learn,
             ticks: 0,
+            learn_ticks: 0,
+            loaded_quality: None,
             delay,
             error_decay: (-params.dt / 1.0).exp(),
         })
@@ -350,7 +379,7 @@ impl Learner {
         match mode {
             Mode::Replay => {
                 for c in self.clocks.iter_mut() {
-                    c.replay_omega = c.omega;
+                    c.replay_omega = c.learned_omega();
                 }
                 for d in self.dofs.iter_mut() {
                     d.replay_g = d.out.g;
@@ -404,6 +433,7 @@ impl Learner {
     }
 
     fn learn_tick(&mut self, demo: &[f64], dt: f64) {
+        self.learn_ticks += 1;
         for c in self.clocks.iter_mut() {
             let (before, omega) = (c.phase, c.omega);
             let sample = if c.members.len() == 1 {
@@ -426,6 +456,12 @@ impl Learner {
             c.phase = wrap(c.canonical.phase() + c.offset);
             c.locked = c.canonical.locked();
             c.remap = c.canonical.take_remap();
+            if c.remap.is_some() {
+                c.tempo.clear();
+            }
+            c.tempo.push(c.phase, c.locked);
+            c.figures.push(self.learn_ticks, c.omega, c.locked, dt);
+            c.saw_period |= c.canonical.period().is_some();
             c.settle = if c.remap.is_some() {
                 self.delay + 1
             } else {
@@ -464,6 +500,9 @@ impl Learner {
                     let f_targ = self
                         .gains
                         .target(est.y, est.yd, est.ydd, then.sample.omega, g); // (11)
+                    // The residual's running mean over about the fit's memory of five periods.
+                    let a = then.sample.omega * dt / (std::f64::consts::TAU * 5.0);
+                    d.figures.push(f_targ, d.out.forcing(&then.act), a.min(1.0));
                     d.out.learn(&then.act, f_targ, out.r);
                 }
             }
@@ -706,15 +745,103 @@ impl Learner {
         self.dofs[dof].out.scale
     }
 
-    /// DOF `dof`'s frequency as a multiple of its clock's fundamental, from its own period
-    /// (e.g. 2 for the y of a figure-8 on a common clock); None while unknown or for a DOF alone
-    /// on its clock (where it is 1).
-    pub fn ratio(&self, dof: usize) -> Option<f64> {
+    /// DOF `dof`'s frequency as a ratio of its clock's fundamental (e.g. 2:1 for the y of a
+    /// figure-8 on a common clock): its own period against the clock's, read as the nearest
+    /// small fraction ([`Ratio::nearest`]). None while either period is unknown, when the ratio
+    /// is no small fraction, and for a DOF alone on its clock (where it is 1:1).
+    pub fn ratio(&self, dof: usize) -> Option<Ratio> {
         let c = &self.clocks[self.dofs[dof].clock];
         let k = c.members.iter().position(|&m| m == dof)?;
         let own = c.member_periods.get(k)?.estimate().period?;
-        let omega = self.omega(self.dofs[dof].clock);
-        (omega > 0.0).then(|| std::f64::consts::TAU / omega / own)
+        let fundamental = c
+            .canonical
+            .period()
+            .or_else(|| (c.omega > 0.0).then(|| std::f64::consts::TAU / c.omega))?;
+        Ratio::nearest(fundamental / own)
+    }
+
+    /// Ω that a replay of clock `clock` starts at: the tempo of its last
+    /// [`crate::tempo::TEMPO_PERIODS`] locked periods (the canonical system's Ω before a whole
+    /// period was locked).
+    pub fn learned_omega(&self, clock: usize) -> f64 {
+        self.clocks[clock].learned_omega()
+    }
+
+    /// How good what was learned is, and whether it is usable ([`Quality`]). For a learner made
+    /// from a primitive, the primitive's quality until it learns again.
+    pub fn quality(&self) -> Quality {
+        let mut q = Quality::blank(self.n_dof());
+        self.quality_into(&mut q);
+        q
+    }
+
+    /// [`Learner::quality`] written into `q`, without allocating when `q` has one entry per DOF.
+    pub fn quality_into(&self, q: &mut Quality) {
+        if self.learn_ticks == 0
+            && let Some(loaded) = &self.loaded_quality
+        {
+            q.clone_from(loaded);
+            return;
+        }
+        let dt = self.params.dt;
+        let robust = &self.params.canonical.robust;
+        let seconds = self.learn_ticks as f64 * dt;
+        let time_to_lock = self
+            .clocks
+            .iter()
+            .map(|c| c.figures.first_lock.map(|t| t as f64 * dt))
+            .try_fold(0.0f64, |worst, t| t.map(|t| worst.max(t)));
+        let periods_locked = self
+            .clocks
+            .iter()
+            .map(|c| c.figures.cycles)
+            .fold(f64::INFINITY, f64::min);
+        let above = self
+            .clocks
+            .iter()
+            .filter(|c| c.figures.first_lock.is_none())
+            .find_map(|c| c.canonical.above_range());
+        q.verdict = if seconds < MIN_SECONDS {
+            Verdict::TooShort {
+                seconds,
+                minimum: MIN_SECONDS,
+            }
+        } else if let Some(hz) = above {
+            Verdict::AboveRange {
+                hz,
+                max_hz: robust.max_frequency,
+            }
+        } else if time_to_lock.is_none() {
+            if self.clocks.iter().any(|c| !c.saw_period) {
+                Verdict::Aperiodic {
+                    min_hz: robust.min_frequency,
+                }
+            } else {
+                Verdict::NeverLocked
+            }
+        } else if periods_locked < MIN_LOCKED_PERIODS {
+            Verdict::LockedTooShort {
+                periods: periods_locked,
+                minimum: MIN_LOCKED_PERIODS,
+            }
+        } else {
+            Verdict::Usable
+        };
+        q.seconds = seconds;
+        q.time_to_lock = time_to_lock;
+        q.periods_locked = periods_locked;
+        q.omega_spread = self
+            .clocks
+            .iter()
+            .map(|c| c.figures.spread())
+            .fold(0.0, f64::max);
+        q.dofs.resize(self.n_dof(), DofQuality::default());
+        for (out, d) in q.dofs.iter_mut().zip(self.dofs.iter()) {
+            *out = DofQuality {
+                residual: d.figures.residual(),
+                outliers: d.figures.outliers,
+            };
+        }
     }
 
     /// Ω of replay for clock `clock`.

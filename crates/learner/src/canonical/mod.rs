@@ -83,6 +83,22 @@ impl Canonical {
         }
     }
 
+    /// The fundamental period the system's own supervisor measures, s, if it has one.
+    pub fn period(&self) -> Option<f64> {
+        match self {
+            Canonical::Robust(r) => r.period(),
+            Canonical::Pool(_) | Canonical::Fixed(_) => None,
+        }
+    }
+
+    /// The frequency the input repeats at when that is above the range the system looks in, Hz.
+    pub fn above_range(&self) -> Option<f64> {
+        match self {
+            Canonical::Robust(r) => r.above_range(),
+            Canonical::Pool(_) | Canonical::Fixed(_) => None,
+        }
+    }
+
     /// The phase Φ in [0, 2π).
     pub fn phase(&self) -> f64 {
         match self {

@@ -16,6 +16,48 @@
 //! The period is then measured again at the dip of its highest multiple in range, k times more
 //! finely: a 5 Hz fundamental spans only 5 decimated samples, its twentieth multiple 100.
 
+/// When two dips of d' repeat as well as each other: the shortest lag among the dips that repeat
+/// as well as the deepest is the period. A signal that repeats approximately at one period and
+/// exactly at a multiple of it (a walk's steps and its strides) reads as the multiple when the
+/// multiple's dip is deeper by more than the margin.
+///
+/// A clean input's d' is near 0 at every multiple of its period and differs between them by
+/// the lag's quantisation: its margin is absolute ([`MARGIN`]). A person's or a heart's d' is
+/// large at every multiple (no two cycles alike): its margin is relative ([`RELATIVE_MARGIN`]
+/// of the deepest, plus [`FLOOR`]). Hysteresis about the period chosen last ([`HOLD`], of the
+/// same kind) keeps a reading near the boundary from alternating between a period and its
+/// multiple: it is kept while it repeats within the margin plus the hysteresis, and left for a
+/// shorter one only when that repeats within the margin less the hysteresis.
+pub const MARGIN: f64 = 0.1;
+/// The absolute hysteresis of [`MARGIN`].
+pub const HOLD: f64 = 0.05;
+/// The relative margin, of the deepest dip's d'.
+pub const RELATIVE_MARGIN: f64 = 0.15;
+/// The relative hysteresis of [`RELATIVE_MARGIN`].
+pub const RELATIVE_HOLD: f64 = 0.05;
+/// The absolute part of the relative margin: d' below it is as good as exact.
+pub const FLOOR: f64 = 0.02;
+
+/// Which margin a supervisor judges dips by (see [`MARGIN`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Margin {
+    /// [`MARGIN`] and [`HOLD`], absolute: for clean input.
+    Absolute,
+    /// [`RELATIVE_MARGIN`] and [`RELATIVE_HOLD`] of the deepest dip, plus [`FLOOR`]: for input
+    /// whose cycles all differ.
+    Relative,
+}
+
+impl Margin {
+    /// The largest d' that repeats as well as `deepest`, with the hysteresis `hold` (−1, 0, +1).
+    fn bound(self, deepest: f64, hold: f64) -> f64 {
+        match self {
+            Margin::Absolute => deepest + MARGIN + hold * HOLD,
+            Margin::Relative => deepest * (1.0 + RELATIVE_MARGIN + hold * RELATIVE_HOLD) + FLOOR,
+        }
+    }
+}
+
 /// What the supervisor concludes from the last few seconds.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PeriodEstimate {
@@ -54,6 +96,7 @@ pub struct PeriodSupervisor {
     rho: f64,
     min_lag: usize,
     threshold: f64,
+    margin: Margin,
     evaluate_every: usize,
     since_evaluation: usize,
     /// Scratch for d'.
@@ -96,6 +139,7 @@ impl PeriodSupervisor {
             rho: (-dt_dec / window).exp(),
             min_lag,
             threshold,
+            margin: Margin::Absolute,
             // Five times a second.
             evaluate_every: ((0.2 / dt_dec).round() as usize).max(1),
             since_evaluation: 0,
@@ -107,6 +151,19 @@ impl PeriodSupervisor {
             },
         }
     }
+
+    /// The same supervisor judging dips by `margin`.
+    pub fn with_margin(mut self, margin: Margin) -> Self {
+        self.margin = margin;
+        self
+    }
+
+    /// The estimate before anything was found.
+    pub const NONE: PeriodEstimate = PeriodEstimate {
+        period: None,
+        aperiodicity: 1.0,
+        activity: 0.0,
+    };
 
     /// The latest estimate.
     pub fn estimate(&self) -> PeriodEstimate {
@@ -207,6 +264,51 @@ impl PeriodSupervisor {
         i as f64 + 1.0 + shift
     }
 
+    /// The lag index of the period and d' there, by the rule of the module's documentation: of
+    /// the dips of d' (its local minima at lags of at least the shortest period) below the
+    /// threshold, the shortest that repeats as well as the deepest by the supervisor's
+    /// [`Margin`], with its hysteresis about the period chosen at the last evaluation. Without a dip below the
+    /// threshold: no period, and the smallest d' as the aperiodicity.
+    fn choose(&self, lags: usize) -> (Option<usize>, f64) {
+        let dn = &self.dn[..lags];
+        let lo = self.min_lag - 1;
+        let is_dip = |i: usize| i > lo && i + 1 < lags && dn[i] <= dn[i - 1] && dn[i] < dn[i + 1];
+        let deepest = (lo..lags.saturating_sub(1)).min_by(|&a, &b| dn[a].total_cmp(&dn[b]));
+        let Some(deepest) = deepest else {
+            return (None, 1.0);
+        };
+        let floor = dn[deepest];
+        if floor >= self.threshold {
+            return (None, floor);
+        }
+        // The deepest dip itself (the minimum over the range may sit at its edge).
+        let best = (lo..lags)
+            .filter(|&i| is_dip(i) && dn[i] < self.threshold)
+            .min_by(|&a, &b| dn[a].total_cmp(&dn[b]));
+        let Some(best) = best else {
+            return (None, floor);
+        };
+        let good = |i: usize, hold: f64| is_dip(i) && dn[i] <= self.margin.bound(dn[best], hold);
+        let shortest = (lo..lags).find(|&i| good(i, 0.0)).unwrap_or(best);
+        // Hysteresis about the previous reading: it is kept while it repeats within the margin
+        // plus the hysteresis, unless a shorter period repeats within the margin less it (the
+        // previous reading was a multiple of that one).
+        if let Some(previous) = self.estimate.period {
+            let lag = previous / self.dt_dec;
+            let near =
+                ((0.85 * lag) as usize).max(lo + 1)..=((1.15 * lag).ceil() as usize).min(lags - 1);
+            let held = near
+                .filter(|&i| good(i, 1.0))
+                .min_by(|&a, &b| dn[a].total_cmp(&dn[b]));
+            if let Some(i) = held {
+                let shorter = (lo..i).find(|&j| (j as f64) < 0.85 * i as f64 && good(j, -1.0));
+                let chosen = shorter.unwrap_or(i);
+                return (Some(chosen), dn[chosen]);
+            }
+        }
+        (Some(shortest), dn[shortest])
+    }
+
     fn evaluate(&mut self) {
         // Lags up to two thirds of the history: each lag's sum is divided by the weight of the
         // terms it has summed, (1 − ρ^m)/(1 − ρ) after m terms, so that a long lag with fewer terms
@@ -237,25 +339,7 @@ impl PeriodSupervisor {
         } else {
             0.0
         };
-        // First lag (≥ the shortest period) below the threshold, then down to its local minimum.
-        let first = (self.min_lag - 1..lags - 1).find(|&i| self.dn[i] < self.threshold);
-        let best = match first {
-            Some(mut i) => {
-                while i + 1 < lags - 1 && self.dn[i + 1] < self.dn[i] {
-                    i += 1;
-                }
-                Some(i)
-            }
-            None => None,
-        };
-        let (index, aperiodicity) = match best {
-            Some(i) => (Some(i), self.dn[i]),
-            None => {
-                let deepest =
-                    (self.min_lag - 1..lags - 1).min_by(|&a, &b| self.dn[a].total_cmp(&self.dn[b]));
-                (None, deepest.map_or(1.0, |i| self.dn[i]))
-            }
-        };
+        let (index, aperiodicity) = self.choose(lags);
         let period = index.filter(|&i| i > 0 && i + 1 < lags).map(|i| {
             let first = self.dip(i);
             // A periodic signal dips again at every multiple of its period: the dip at the
@@ -276,7 +360,7 @@ impl PeriodSupervisor {
                 let j = (lo - 1..hi)
                     .min_by(|&a, &b| self.dn[a].total_cmp(&self.dn[b]))
                     .unwrap_or(centre - 1);
-                if j > 0 && self.dn[j] < self.threshold {
+                if j > 0 && self.dn[j] < self.margin.bound(aperiodicity, 0.0).min(self.threshold) {
                     refined = self.dip(j) / k as f64;
                     break;
                 }
@@ -288,6 +372,96 @@ impl PeriodSupervisor {
             aperiodicity,
             activity,
         };
+    }
+}
+
+/// Whether the input repeats faster than the range a [`PeriodSupervisor`] looks in: the same
+/// normalised difference d' at the tick's own rate, for the lags shorter than the shortest period
+/// looked for. The supervisor decimates its input, so a period shorter than its range aliases onto
+/// a longer one or a multiple of it (a 20 Hz sine sampled at 100 Hz reads as 5 Hz, an 8 Hz one as
+/// 4 Hz): this is what tells them apart.
+#[derive(Debug, Clone)]
+pub struct ShortPeriods {
+    /// The last lags + 1 samples, newest at `head`.
+    x: Box<[f64]>,
+    head: usize,
+    count: usize,
+    /// d(τ) for τ = 1..=lags (index τ − 1), exponentially forgotten.
+    d: Box<[f64]>,
+    rho: f64,
+    /// Dips are looked for at lags up to this (below the shortest period of the range).
+    longest: usize,
+    threshold: f64,
+    dt: f64,
+}
+
+impl ShortPeriods {
+    /// For samples every `dt` s and periods below 0.9 × `min_period` s, forgetting over `window`
+    /// s, with d' below `threshold` counting as repeating.
+    pub fn new(dt: f64, min_period: f64, window: f64, threshold: f64) -> Self {
+        let longest = ((0.9 * min_period / dt).floor() as usize).max(2);
+        let lags = longest + 1;
+        Self {
+            x: vec![0.0; lags + 1].into(),
+            head: 0,
+            count: 0,
+            d: vec![0.0; lags].into(),
+            rho: (-dt / window).exp(),
+            longest,
+            threshold,
+            dt,
+        }
+    }
+
+    /// Adds one sample.
+    #[inline]
+    pub fn push(&mut self, u: f64) {
+        let n = self.x.len();
+        let filled = self.count.min(self.d.len());
+        for (tau, d) in self.d[..filled].iter_mut().enumerate() {
+            let old = self.x[(self.head + n - 1 - tau) % n];
+            let diff = u - old;
+            *d = self.rho * *d + diff * diff;
+        }
+        self.head = (self.head + 1) % n;
+        self.x[(self.head + n - 1) % n] = u;
+        self.count += 1;
+    }
+
+    /// Forgets everything.
+    pub fn reset(&mut self) {
+        self.count = 0;
+        self.d.fill(0.0);
+    }
+
+    /// The frequency the input repeats at, Hz, when that is above the range: the first dip of d'
+    /// below the threshold among the short lags, refined by a parabola.
+    pub fn above_range(&self) -> Option<f64> {
+        if self.count < 4 * self.d.len() {
+            return None;
+        }
+        let mut dn = [0.0; 64];
+        let lags = self.d.len().min(dn.len());
+        let mut cumulative = 0.0;
+        for (tau, (&d, out)) in self.d[..lags].iter().zip(dn.iter_mut()).enumerate() {
+            cumulative += d;
+            *out = if cumulative > 0.0 {
+                d * (tau + 1) as f64 / cumulative
+            } else {
+                1.0
+            };
+        }
+        // Index i is lag i + 1; a dip needs a neighbour on each side.
+        let i = (1..self.longest.min(lags - 1))
+            .find(|&i| dn[i] < self.threshold && dn[i] <= dn[i - 1] && dn[i] < dn[i + 1])?;
+        let (a, b, c) = (dn[i - 1], dn[i], dn[i + 1]);
+        let curvature = a - 2.0 * b + c;
+        let shift = if curvature > 0.0 {
+            (0.5 * (a - c) / curvature).clamp(-0.5, 0.5)
+        } else {
+            0.0
+        };
+        Some(1.0 / ((i as f64 + 1.0 + shift) * self.dt))
     }
 }
 
@@ -346,6 +520,40 @@ mod tests {
             let found = e.period.unwrap();
             assert!((found * f - 1.0).abs() < 0.03, "{f} Hz: {found} s");
         }
+    }
+
+    #[test]
+    fn periods_shorter_than_the_range_are_seen_for_what_they_are() {
+        let run = |f: &dyn Fn(f64) -> f64| {
+            let mut s = ShortPeriods::new(0.01, 1.0 / 6.0, 1.0, 0.3);
+            for k in 0..500 {
+                s.push(f(k as f64 * 0.01));
+            }
+            s.above_range()
+        };
+        for hz in [8.0, 12.5, 20.0] {
+            let seen = run(&|t| (TAU * hz * t).sin()).expect("above the range");
+            assert!((seen / hz - 1.0).abs() < 0.03, "{hz} Hz seen as {seen}");
+        }
+        // In the range, with harmonics: nothing repeats at the short lags.
+        for hz in [0.5, 2.0, 5.0] {
+            let inside = run(&|t| (TAU * hz * t).sin() + 0.5 * (3.0 * TAU * hz * t).cos());
+            assert_eq!(inside, None, "{hz} Hz");
+        }
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let noise: Vec<f64> = (0..500)
+            .map(|_| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                (state >> 11) as f64 / (1u64 << 53) as f64
+            })
+            .collect();
+        assert_eq!(
+            run(&|t| noise[(t / 0.01).round() as usize]),
+            None,
+            "white noise"
+        );
     }
 
     #[test]

@@ -60,6 +60,14 @@ pub struct GlobalRls {
 }
 
 impl GlobalRls {
+    /// Copies `other`'s weights, covariance and forgetting (of the same N) without allocating.
+    pub fn copy_from(&mut self, other: &Self) {
+        self.w.copy_from_slice(&other.w);
+        self.q.copy_from_slice(&other.q);
+        self.s = other.s;
+        self.lambda = other.lambda;
+    }
+
     /// N weights started at w = 0, P = P₀·I, forgetting factor λ, trace(P) kept below N·P_max.
     pub fn new(n: usize, p0: f64, lambda: f64, p_max: f64) -> Self {
         assert!(lambda > 0.0 && lambda <= 1.0, "λ must be in (0, 1]");

@@ -20,6 +20,7 @@ use crate::canonical::period::PeriodSupervisor;
 use crate::canonical::robust::Remap;
 use crate::derivative::SavitzkyGolay;
 use crate::kernels::{Activation, Kernels};
+use crate::outlier::{Envelope, HOLD_PERIODS};
 use crate::output::{Gains, OutputSystem};
 use crate::params::{Anchor, LearnerParams, ParamError};
 use crate::phase::{ClockSample, History, wrap, wrap_pi};
@@ -101,6 +102,15 @@ pub(crate) struct Clock {
     figures: ClockRecord,
     /// Whether the canonical system has reported a period since learning began.
     saw_period: bool,
+    /// Whether the clock was locked at the previous learning tick.
+    was_locked: bool,
+    /// Locked ticks since its DOF last kept a copy of their fits, and whether each of the two
+    /// copies (newer, older) was kept while locked without a break since.
+    since_keep: usize,
+    kept: [bool; 2],
+    /// Whether the fits were returned to a kept copy at the last loss of lock (then g and the
+    /// scale stay as kept until the clock locks again).
+    restored: bool,
     /// The coupling term b Σ_j sin(Φ_j − Φ_i) of this replay tick, eqs. (20)–(21), computed from
     /// every clock's phase at the tick's start before any clock advances.
     pull: f64,
@@ -169,6 +179,10 @@ pub(crate) struct Dof {
     past_y: History<f64>,
     /// Figures of the fit so far, for the primitive's quality.
     figures: DofRecord,
+    /// The envelope that tells a sensor's drop-outs and spikes apart.
+    envelope: Envelope,
+    /// (g, scale) when the fit's copies were kept: newer, older.
+    kept_gs: [(f64, f64); 2],
     /// Scratch for re-mapping the weights.
     scratch: Box<[f64]>,
     scratch_act: Activation,
@@ -212,6 +226,13 @@ pub struct Learner {
     learn_ticks: u64,
     /// The quality a loaded primitive carried, while nothing has been learned since.
     pub(crate) loaded_quality: Option<Quality>,
+    /// The sample learned from, outliers replaced by their DOF's last accepted sample.
+    clean: Box<[f64]>,
+    /// How long the current run of ticks with an outlier has lasted, s.
+    outlier_run: f64,
+    /// Ticks during which no weight is learned, after an outlier was bridged (the derivative
+    /// window still holds the stand-in).
+    bridged: usize,
     /// The derivative estimates are of the middle of the tick this many ticks back.
     delay: usize,
     error_decay: f64,
@@ -289,6 +310,10 @@ impl Learner {
                     tempo: Tempo::new(1.0 / robust.min_frequency, params.dt),
                     figures: ClockRecord::default(),
                     saw_period: false,
+                    was_locked: false,
+                    since_keep: 0,
+                    kept: [false; 2],
+                    restored: false,
                     pull: 0.0,
                     idle_ticks: 0,
                     canonical,
@@ -319,6 +344,8 @@ impl Learner {
                 measured: None,
                 past_y: History::new(params.feedback.delay.floor() as usize + 2, out.g),
                 figures: DofRecord::default(),
+                envelope: Envelope::default(),
+                kept_gs: [(out.g, 1.0); 2],
                 scratch: vec![0.0; out.n].into(),
                 scratch_act: Activation::new(out.n),
             })
@@ -332,6 +359,9 @@ impl Learner {
             ticks: 0,
             learn_ticks: 0,
             loaded_quality: None,
+            clean: vec![0.0; n_dof].into(),
+            outlier_run: 0.0,
+            bridged: 0,
             delay,
             error_decay: (-params.dt / 1.0).exp(),
         })
@@ -421,7 +451,7 @@ impl Learner {
         }
         let dt = self.params.dt;
         match (self.mode, demo) {
-            (Mode::Learn, Some(d)) => self.learn_tick(d, dt),
+            (Mode::Learn, Some(d)) => self.learn_or_bridge(d, dt),
             (Mode::Learn, None) => self.pause_tick(dt),
             (Mode::Replay, _) => self.replay_tick(dt),
         }
@@ -430,6 +460,46 @@ impl Learner {
         }
         self.ticks += 1;
         Ok(())
+    }
+
+    /// A learning tick, with drop-outs and spikes ([`crate::outlier`]) set aside: each outlier
+    /// is counted and replaced by its DOF's last accepted sample, and no weight is learned until
+    /// the derivative window is clear of it; a run of outliers longer than [`HOLD_PERIODS`] of
+    /// the fastest clock is a tick without input instead.
+    fn learn_or_bridge(&mut self, demo: &[f64], dt: f64) {
+        let (lo, hi) = (
+            1.0 / self.params.canonical.robust.max_frequency,
+            1.0 / self.params.canonical.robust.min_frequency,
+        );
+        let mut clean = std::mem::take(&mut self.clean);
+        let mut any = false;
+        let mut shortest = hi;
+        for ((d, &y), out) in self.dofs.iter_mut().zip(demo).zip(clean.iter_mut()) {
+            let omega = self.clocks[d.clock].omega;
+            let period = if omega > 0.0 {
+                (std::f64::consts::TAU / omega).clamp(lo, hi)
+            } else {
+                hi
+            };
+            shortest = shortest.min(period);
+            if d.envelope.is_outlier(y, dt, period) {
+                d.figures.outliers += 1;
+                any = true;
+                *out = d.envelope.last();
+            } else {
+                *out = y;
+            }
+        }
+        self.outlier_run = if any { self.outlier_run + dt } else { 0.0 };
+        if any && self.outlier_run > HOLD_PERIODS * shortest {
+            self.pause_tick(dt);
+        } else {
+            if any {
+                self.bridged = self.params.derivative.window + 1;
+            }
+            self.learn_tick(&clean, dt);
+        }
+        self.clean = clean;
     }
 
     fn learn_tick(&mut self, demo: &[f64], dt: f64) {
@@ -459,6 +529,11 @@ impl Learner {
             if c.remap.is_some() {
                 c.tempo.clear();
             }
+            if c.remap.is_some() {
+                // The copies hold weights of the old fundamental.
+                c.kept = [false; 2];
+                c.since_keep = 0;
+            }
             c.tempo.push(c.phase, c.locked);
             c.figures.push(self.learn_ticks, c.omega, c.locked, dt);
             c.saw_period |= c.canonical.period().is_some();
@@ -470,6 +545,8 @@ impl Learner {
             c.record(before, omega);
         }
         let out = &self.params.output;
+        let bridged = self.bridged;
+        self.bridged = self.bridged.saturating_sub(1);
         for (d, &y_demo) in self.dofs.iter_mut().zip(demo) {
             let c = &self.clocks[d.clock];
             if let Some(remap) = c.remap {
@@ -483,15 +560,17 @@ impl Learner {
                 Anchor::Fixed => out.g,
                 Anchor::Offset => d.mean.mean(std::f64::consts::TAU / (c.omega * dt)),
             };
-            d.out.g = g;
             // The scale: RMS about the baseline over about the memory of the fit.
             let a = self.error_decay;
             d.scale_ms = a * d.scale_ms + (1.0 - a) * (y_demo - g) * (y_demo - g);
             d.scale_weight = a * d.scale_weight + (1.0 - a);
-            d.out.scale = (d.scale_ms / d.scale_weight).sqrt().max(1e-300);
+            if !c.restored {
+                d.out.g = g;
+                d.out.scale = (d.scale_ms / d.scale_weight).sqrt().max(1e-300);
+            }
             if let Some(est) = d.sg.push(y_demo) {
                 let then = c.ticks.get(self.delay);
-                if c.settle == 0 && then.sample.locked && then.sample.omega > 0.0 {
+                if c.settle == 0 && bridged == 0 && then.sample.locked && then.sample.omega > 0.0 {
                     if let Some(periods) = out.memory_periods {
                         d.out.set_lambda(crate::fastmath::exp(
                             -then.sample.omega * dt / (std::f64::consts::TAU * periods),
@@ -508,6 +587,44 @@ impl Learner {
             }
             let now = c.current();
             d.out.step(now.sample.omega, &now.act, dt, None);
+        }
+        self.keep_or_restore(dt);
+    }
+
+    /// What was learned while the demonstration moved is kept: every period of lock each DOF
+    /// keeps a copy of its fit (two are held), and when its clock loses the lock, the fit
+    /// returns to the older copy, taken one to two periods before, while the lock still held
+    /// and before the loss could be noticed (a stopped hand is noticed within a period). g and
+    /// the scale stay as they were then until the clock locks again.
+    fn keep_or_restore(&mut self, dt: f64) {
+        for c in self.clocks.iter_mut() {
+            if c.was_locked && !c.locked {
+                if c.kept[1] {
+                    for &m in c.members.iter() {
+                        let d = &mut self.dofs[m];
+                        d.out.restore_older();
+                        (d.out.g, d.out.scale) = d.kept_gs[1];
+                    }
+                    c.restored = true;
+                }
+                c.kept = [false; 2];
+                c.since_keep = 0;
+            }
+            if c.locked {
+                c.restored = false;
+                c.since_keep += 1;
+                let period = (std::f64::consts::TAU / (c.omega.max(1e-3) * dt)).round() as usize;
+                if c.since_keep >= period.max(1) {
+                    c.since_keep = 0;
+                    c.kept = [true, c.kept[0]];
+                    for &m in c.members.iter() {
+                        let d = &mut self.dofs[m];
+                        d.out.keep();
+                        d.kept_gs = [(d.out.g, d.out.scale), d.kept_gs[0]];
+                    }
+                }
+            }
+            c.was_locked = c.locked;
         }
     }
 
@@ -605,6 +722,11 @@ impl Learner {
     /// RMS of y_demo − y over about the last second of learning.
     pub fn learning_error(&self, dof: usize) -> f64 {
         self.dofs[dof].error_ms.sqrt()
+    }
+
+    /// Samples of DOF `dof` set aside as outliers so far ([`crate::outlier`]).
+    pub fn outliers(&self, dof: usize) -> u64 {
+        self.dofs[dof].figures.outliers
     }
 
     /// The learned weights w_i of DOF `dof`.

@@ -30,6 +30,7 @@ pub mod global_rls;
 pub mod kernels;
 pub mod learner;
 pub mod lwr;
+pub mod outlier;
 pub mod output;
 pub mod params;
 pub mod phase;

@@ -62,6 +62,9 @@ pub struct OutputSystem {
     /// 1/(α_z β_z).
     inv_ab: f64,
     rls: Weights,
+    /// Copies of the fit kept from earlier ([`OutputSystem::keep`]): the newer and the older.
+    kept: Weights,
+    older: Weights,
     propagator: Propagator,
 }
 
@@ -73,6 +76,15 @@ enum Weights {
 }
 
 impl Weights {
+    /// Copies `other`'s fit, of the same kind and size, without allocating.
+    fn copy_from(&mut self, other: &Self) {
+        match (self, other) {
+            (Weights::PerKernel(a), Weights::PerKernel(b)) => a.copy_from(b),
+            (Weights::Global(a), Weights::Global(b)) => a.copy_from(b),
+            (a, b) => a.clone_from(b),
+        }
+    }
+
     fn weights(&self) -> &[f64] {
         match self {
             Weights::PerKernel(r) => r.weights(),
@@ -123,6 +135,8 @@ impl OutputSystem {
             gains,
             inv_ab: 1.0 / (gains.alpha_z * gains.beta_z),
             rls: Weights::PerKernel(KernelRls::new(n, p0, lambda, p_max)),
+            kept: Weights::PerKernel(KernelRls::new(n, p0, lambda, p_max)),
+            older: Weights::PerKernel(KernelRls::new(n, p0, lambda, p_max)),
             propagator: Propagator::default(),
         }
     }
@@ -134,7 +148,21 @@ impl OutputSystem {
             Fit::PerKernel => Weights::PerKernel(KernelRls::new(n, p0, lambda, p_max)),
             Fit::Global => Weights::Global(GlobalRls::new(n, p0, lambda, p_max)),
         };
+        self.kept = self.rls.clone();
+        self.older = self.rls.clone();
         self
+    }
+
+    /// Keeps a copy of the fit as it is now; the copy kept before becomes the older one
+    /// (allocation-free).
+    pub fn keep(&mut self) {
+        std::mem::swap(&mut self.kept, &mut self.older);
+        self.kept.copy_from(&self.rls);
+    }
+
+    /// Returns the fit to the older of the two copies kept (allocation-free).
+    pub fn restore_older(&mut self) {
+        self.rls.copy_from(&self.older);
     }
 
     /// The gains α_z, β_z.

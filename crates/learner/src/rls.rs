@@ -46,6 +46,14 @@ impl KernelRls {
         }
     }
 
+    /// Copies `other`'s weights, covariances and forgetting (of the same N) without allocating.
+    pub fn copy_from(&mut self, other: &Self) {
+        self.w.copy_from_slice(&other.w);
+        self.q.copy_from_slice(&other.q);
+        self.scale = other.scale;
+        self.inv_lambda = other.inv_lambda;
+    }
+
     /// One step of eqs. (13)–(15) for every kernel: activations Ψ (all N), target f_targ, regressor r.
     pub fn update(&mut self, psi: &[f64], f_targ: f64, r: f64) {
         debug_assert_eq!(psi.len(), self.w.len());

@@ -468,6 +468,13 @@ fn stream(source: Source, send: &SendArgs) -> Result<()> {
 
 fn summary(s: &Stats, to: SocketAddr) -> String {
     let mut parts = vec![format!("sent {} datagrams to {to}", s.sent)];
+    if s.refused > 0 {
+        parts.push(format!(
+            "{to} refused datagrams {} times (ICMP port unreachable: is anything listening \
+             there?)",
+            s.refused
+        ));
+    }
     if s.dropped > 0 {
         parts.push(format!("{} samples dropped (queue full)", s.dropped));
     }

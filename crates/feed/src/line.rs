@@ -11,6 +11,7 @@
 //!   another count is malformed.
 //! * With timestamps, the first field is the device time in seconds, ≥ 0, never decreasing.
 
+use rhythm_io::clip;
 use rhythm_wire::MAX_CHANNELS;
 use std::fmt;
 
@@ -301,14 +302,6 @@ fn parse_time(text: &str) -> Result<u64, LineError> {
     }
 }
 
-/// At most 40 characters of a field, for messages.
-fn clip(text: &str) -> String {
-    match text.char_indices().nth(40) {
-        Some((i, _)) => format!("{}…", &text[..i]),
-        None => text.to_string(),
-    }
-}
-
 /// A line's diagnostic: `stdin:12: field 2: `x` is not a number`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Malformed<'a> {
@@ -468,8 +461,8 @@ mod tests {
                 "{text:?}"
             );
         }
-        let long = "y".repeat(100);
-        assert!(p.parse(1, &long).unwrap_err().to_string().len() < 80);
+        let long = "y".repeat(50_000_000);
+        assert!(p.parse(1, &long).unwrap_err().to_string().len() < 150);
     }
 
     #[test]

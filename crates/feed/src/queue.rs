@@ -5,6 +5,7 @@ use crate::stats::Counters;
 use crossbeam_channel::{Receiver, Sender, TryRecvError, TrySendError};
 use rhythm_wire::InputSample;
 use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// What [`Producer::push`] does when the queue is full.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -28,16 +29,25 @@ pub struct Closed;
 #[derive(Debug)]
 pub struct Producer {
     tx: Sender<InputSample>,
-    /// For [`Overflow::DropOldest`]: a second receiving end to take the oldest from.
+    /// For [`Overflow::DropOldest`]: a second receiving end to take the oldest from. It keeps
+    /// the channel connected, so the [`Consumer`]'s end is watched by `consumer_gone`.
     oldest: Option<Receiver<InputSample>>,
     overflow: Overflow,
     counters: Arc<Counters>,
+    consumer_gone: Arc<AtomicBool>,
 }
 
 /// The sender's end of the queue.
 #[derive(Debug)]
 pub struct Consumer {
     rx: Receiver<InputSample>,
+    gone: Arc<AtomicBool>,
+}
+
+impl Drop for Consumer {
+    fn drop(&mut self) {
+        self.gone.store(true, Ordering::Release);
+    }
 }
 
 /// A queue of at most `capacity` samples (at least 1).
@@ -48,14 +58,16 @@ pub fn bounded(
 ) -> (Producer, Consumer) {
     let (tx, rx) = crossbeam_channel::bounded(capacity.max(1));
     let oldest = (overflow == Overflow::DropOldest).then(|| rx.clone());
+    let gone = Arc::new(AtomicBool::new(false));
     (
         Producer {
             tx,
             oldest,
             overflow,
             counters,
+            consumer_gone: gone.clone(),
         },
-        Consumer { rx },
+        Consumer { rx, gone },
     )
 }
 
@@ -74,6 +86,9 @@ impl Producer {
                 Err(TrySendError::Disconnected(_)) => Err(Closed),
             },
             Overflow::DropOldest => {
+                if self.consumer_gone.load(Ordering::Acquire) {
+                    return Err(Closed);
+                }
                 let mut sample = sample;
                 loop {
                     match self.tx.try_send(sample) {
@@ -169,9 +184,21 @@ mod tests {
         });
         let mut got = Vec::new();
         let mut most = 0;
-        while let Some(s) = c.pop() {
-            most = most.max(c.len() + 1);
-            got.push(s.sequence);
+        loop {
+            // Only this thread pops, so while it reads, the producer can have handed over at
+            // most what was popped, what the queue holds (at most its capacity) and the one
+            // sample it is blocked on.
+            most = most.max(c.len());
+            let produced = counters.snapshot().produced;
+            assert!(
+                produced <= got.len() as u64 + 2 + 1,
+                "{produced} produced with {} popped: the producer did not block",
+                got.len()
+            );
+            match c.pop() {
+                Some(s) => got.push(s.sequence),
+                None => break,
+            }
         }
         producer.join().unwrap();
         assert_eq!(got, (1..=1000).collect::<Vec<_>>());
@@ -180,9 +207,12 @@ mod tests {
     }
 
     #[test]
-    fn a_gone_consumer_closes_a_blocking_queue() {
-        let (p, c) = bounded(1, Overflow::Block, Arc::new(Counters::new()));
-        drop(c);
-        assert_eq!(p.push(sample(1)), Err(Closed));
+    fn a_gone_consumer_closes_the_queue_whatever_the_policy() {
+        for overflow in [Overflow::Block, Overflow::DropOldest, Overflow::DropNewest] {
+            let (p, c) = bounded(1, overflow, Arc::new(Counters::new()));
+            drop(c);
+            assert_eq!(p.push(sample(1)), Err(Closed), "{overflow:?}");
+            assert_eq!(p.push(sample(2)), Err(Closed), "{overflow:?}");
+        }
     }
 }

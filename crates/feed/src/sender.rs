@@ -60,7 +60,8 @@ pub enum StartError {
 }
 
 /// Sends every sample from `queue` until it is closed and empty, each at the earliest time the
-/// limiter allows. A send error is counted (with its text) and the stream goes on.
+/// limiter allows. A send error is counted (with its text) and the stream goes on; a send the
+/// destination refused (nothing listening) is counted as refused.
 pub fn run_sender<C: Clock>(
     queue: &Consumer,
     limiter: &mut RateLimiter,
@@ -73,8 +74,13 @@ pub fn run_sender<C: Clock>(
         clock.sleep_until(at);
         match sink.send(&sample) {
             Ok(()) => counters.sent(),
+            Err(e) if e.refused() => counters.refused(),
             Err(e) => counters.send_error(e.to_string()),
         }
+    }
+    // The last datagrams' refusal arrives after their send.
+    if sink.take_refused() {
+        counters.refused();
     }
 }
 

@@ -33,10 +33,19 @@ pub enum SinkError {
     },
 }
 
+impl SinkError {
+    /// Whether the destination refused the datagrams (nothing listening on its port).
+    pub fn refused(&self) -> bool {
+        matches!(self, SinkError::Send { source, .. } if source.kind() == io::ErrorKind::ConnectionRefused)
+    }
+}
+
 /// A UDP socket that sends InputSample datagrams to one address.
 ///
-/// The socket is unconnected, so a receiver that is not running yet (an ICMP "port unreachable")
-/// does not make later sends fail: a feeder may be started before the daemon.
+/// The socket is connected to the destination, so that an ICMP "port unreachable" (nothing
+/// listening there) comes back as `ECONNREFUSED` on a later send, which the sender counts as
+/// refused ([`SinkError::refused`]); the stream goes on, so a feeder may be started before the
+/// daemon.
 #[derive(Debug)]
 pub struct UdpSink {
     socket: UdpSocket,
@@ -51,12 +60,20 @@ impl UdpSink {
             SocketAddr::V4(_) => (Ipv4Addr::UNSPECIFIED, 0).into(),
             SocketAddr::V6(_) => (Ipv6Addr::UNSPECIFIED, 0).into(),
         };
-        let socket = UdpSocket::bind(local).map_err(|source| SinkError::Bind { target, source })?;
+        let socket = UdpSocket::bind(local)
+            .and_then(|s| s.connect(target).map(|()| s))
+            .map_err(|source| SinkError::Bind { target, source })?;
         Ok(Self {
             socket,
             target,
             buf: [0; MAX_DATAGRAM],
         })
+    }
+
+    /// Whether the destination refused a datagram since the last send (an ICMP "port
+    /// unreachable" that no send has reported yet); clears it.
+    pub fn take_refused(&self) -> bool {
+        matches!(self.socket.take_error(), Ok(Some(e)) if e.kind() == io::ErrorKind::ConnectionRefused)
     }
 
     /// Where the datagrams go.
@@ -69,7 +86,8 @@ impl UdpSink {
         self.socket.local_addr()
     }
 
-    /// Encodes and sends one sample. Allocates nothing.
+    /// Encodes and sends one sample. Allocates nothing. An `Err` that is
+    /// [`SinkError::refused`] means an earlier datagram was refused and this one was not sent.
     pub fn send(&mut self, sample: &InputSample) -> Result<(), SinkError> {
         let len = sample
             .encode(&mut self.buf)
@@ -78,7 +96,7 @@ impl UdpSink {
                 source,
             })?;
         self.socket
-            .send_to(&self.buf[..len], self.target)
+            .send(&self.buf[..len])
             .map(drop)
             .map_err(|source| SinkError::Send {
                 target: self.target,

@@ -11,6 +11,7 @@ pub struct Counters {
     dropped: AtomicU64,
     sent: AtomicU64,
     send_errors: AtomicU64,
+    refused: AtomicU64,
     malformed: AtomicU64,
     first_malformed: AtomicU64,
     last_malformed: AtomicU64,
@@ -32,6 +33,9 @@ pub struct Stats {
     pub send_errors: u64,
     /// The text of the last send error.
     pub last_send_error: Option<String>,
+    /// Sends that found the destination refusing datagrams (ICMP "port unreachable": nothing
+    /// listening); each is a datagram not sent, reporting that an earlier one was refused.
+    pub refused: u64,
     /// Malformed input lines, skipped.
     pub malformed: u64,
     /// Line number of the first malformed line (0: none).
@@ -63,6 +67,7 @@ impl Counters {
                 .lock()
                 .unwrap_or_else(|e| e.into_inner())
                 .clone(),
+            refused: get(&self.refused),
             malformed: get(&self.malformed),
             first_malformed: get(&self.first_malformed),
             last_malformed: get(&self.last_malformed),
@@ -89,6 +94,10 @@ impl Counters {
             .last_send_error
             .lock()
             .unwrap_or_else(|e| e.into_inner()) = Some(message);
+    }
+
+    pub(crate) fn refused(&self) {
+        self.refused.fetch_add(1, Ordering::Relaxed);
     }
 
     pub(crate) fn malformed(&self, line: u64) {

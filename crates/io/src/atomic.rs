@@ -3,6 +3,11 @@
 //! Until [`AtomicFile::commit`] the target is untouched; dropping an uncommitted file removes the
 //! temporary. After a crash at any point the target holds either its old contents or the new ones.
 //!
+//! A command with several outputs commits them together with [`commit_all`]: every file is
+//! written and synced before the first one is renamed into place, and on any failure before that
+//! none appears and every temporary is removed. Errors name the path asked for, never the
+//! temporary.
+//!
 //! A target that exists and is not a regular file (`/dev/null`, `/dev/stdout`, a FIFO) cannot be
 //! replaced and must not be: it is written to directly, and commit only flushes.
 
@@ -56,7 +61,7 @@ impl AtomicFile {
             std::process::id(),
             SEQUENCE.fetch_add(1, Ordering::Relaxed)
         ));
-        let file = File::create(&temp).map_err(|e| with_path(&temp, e))?;
+        let file = File::create(&temp).map_err(|e| with_path(&target, e))?;
         Ok(Self {
             target,
             temp: Some(temp),
@@ -69,24 +74,32 @@ impl AtomicFile {
         &self.target
     }
 
-    /// Flushes, fsyncs and renames the file into place, then fsyncs its directory.
-    pub fn commit(mut self) -> io::Result<()> {
+    /// Flushes and fsyncs what was written, without putting it in place yet.
+    fn sync(&mut self) -> io::Result<()> {
         let writer = self
             .writer
-            .take()
+            .as_mut()
             .expect("an uncommitted file has its writer");
-        let Some(temp) = self.temp.clone() else {
-            return writer
-                .into_inner()
-                .map(drop)
-                .map_err(|e| with_path(&self.target, e.into_error()));
+        writer.flush().map_err(|e| with_path(&self.target, e))?;
+        if self.temp.is_some() {
+            writer
+                .get_ref()
+                .sync_all()
+                .map_err(|e| with_path(&self.target, e))?;
+        }
+        Ok(())
+    }
+
+    /// Renames the synced temporary over the target, then fsyncs its directory.
+    fn put_in_place(mut self) -> io::Result<()> {
+        drop(self.writer.take());
+        let Some(temp) = self.temp.take() else {
+            return Ok(());
         };
-        let file = writer
-            .into_inner()
-            .map_err(|e| with_path(&temp, e.into_error()))?;
-        file.sync_all().map_err(|e| with_path(&temp, e))?;
-        drop(file);
-        fs::rename(&temp, &self.target).map_err(|e| with_path(&self.target, e))?;
+        if let Err(e) = fs::rename(&temp, &self.target) {
+            let _ = fs::remove_file(&temp);
+            return Err(with_path(&self.target, e));
+        }
         let dir = match self.target.parent() {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
@@ -96,6 +109,12 @@ impl AtomicFile {
             d.sync_all().map_err(|e| with_path(&dir, e))?;
         }
         Ok(())
+    }
+
+    /// Flushes, fsyncs and renames the file into place, then fsyncs its directory.
+    pub fn commit(mut self) -> io::Result<()> {
+        self.sync()?;
+        self.put_in_place()
     }
 
     /// Writes `bytes` to `target` atomically.
@@ -108,12 +127,11 @@ impl AtomicFile {
 
 impl Write for AtomicFile {
     fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
-        let path = self.temp.as_deref().unwrap_or(&self.target);
         self.writer
             .as_mut()
             .expect("an uncommitted file has its writer")
             .write(buf)
-            .map_err(|e| with_path(path, e))
+            .map_err(|e| with_path(&self.target, e))
     }
 
     fn flush(&mut self) -> io::Result<()> {
@@ -126,12 +144,25 @@ impl Write for AtomicFile {
 
 impl Drop for AtomicFile {
     fn drop(&mut self) {
-        if self.writer.take().is_some()
-            && let Some(temp) = &self.temp
-        {
+        drop(self.writer.take());
+        if let Some(temp) = self.temp.take() {
             let _ = fs::remove_file(temp);
         }
     }
+}
+
+/// Commits several files together: all are flushed and synced first, and only when every one
+/// is ready are they renamed into place, in order. A failure before the renames leaves every
+/// target untouched and removes every temporary.
+pub fn commit_all(files: Vec<AtomicFile>) -> io::Result<()> {
+    let mut files = files;
+    for f in &mut files {
+        f.sync()?;
+    }
+    for f in files {
+        f.put_in_place()?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -188,6 +219,37 @@ mod tests {
         f.commit().unwrap();
         assert_eq!(fs::read(&target).unwrap(), b"new contents");
         assert_eq!(entries(dir.path()), vec!["out.json".to_string()]);
+    }
+
+    #[test]
+    #[cfg(target_os = "linux")]
+    fn an_unwritable_directory_names_the_path_asked_for() {
+        let err = AtomicFile::create("/proc/p.json").unwrap_err().to_string();
+        assert!(err.starts_with("/proc/p.json: "), "{err}");
+        assert!(!err.contains(".tmp"), "{err}");
+    }
+
+    #[test]
+    fn commit_all_puts_every_file_in_place_or_none() {
+        let dir = tempfile::tempdir().unwrap();
+        let (a, b) = (dir.path().join("a.csv"), dir.path().join("b.json"));
+        let mut fa = AtomicFile::create(&a).unwrap();
+        fa.write_all(b"a").unwrap();
+        let mut fb = AtomicFile::create(&b).unwrap();
+        fb.write_all(b"b").unwrap();
+        commit_all(vec![fa, fb]).unwrap();
+        assert_eq!(fs::read(&a).unwrap(), b"a");
+        assert_eq!(fs::read(&b).unwrap(), b"b");
+        assert_eq!(entries(dir.path()), ["a.csv", "b.json"]);
+        // The second output cannot be created: the first, already written, never appears.
+        let c = dir.path().join("c.csv");
+        let mut fc = AtomicFile::create(&c).unwrap();
+        fc.write_all(b"c").unwrap();
+        let missing = dir.path().join("no/such/dir/d.json");
+        let err = AtomicFile::create(&missing).unwrap_err();
+        assert!(err.to_string().contains("no/such/dir/d.json"), "{err}");
+        drop(fc);
+        assert_eq!(entries(dir.path()), ["a.csv", "b.json"]);
     }
 
     #[test]

@@ -1,6 +1,12 @@
-//! Demonstration CSVs: `t,<dof>,<dof>,...`, t in seconds and strictly increasing, any sample rate;
+//! Demonstration CSVs: `t,<dof>,<dof>,...`, t in seconds and never decreasing, any sample rate;
 //! parsing with errors at file:line:column, and linear resampling onto the learner's tick.
+//!
+//! Real loggers stamp samples in bursts, so a time stamp may repeat: the rows of one stamp are
+//! spread evenly over the interval up to the next stamp (after the last stamp, at the mean
+//! interval of the rows before it), and counted in [`Demo::repeated`]. A stamp smaller than the
+//! one before is an error naming its line. A UTF-8 byte-order mark before the header is ignored.
 
+use crate::clip::clip;
 use std::fmt;
 use std::path::{Path, PathBuf};
 
@@ -9,10 +15,13 @@ use std::path::{Path, PathBuf};
 pub struct Demo {
     /// Names of the DOF, from the header (without `t`).
     pub names: Vec<String>,
-    /// Sample times, s, strictly increasing.
+    /// Sample times, s, strictly increasing (repeated stamps already spread).
     pub t: Vec<f64>,
     /// One row per sample, one value per DOF.
     pub rows: Vec<Vec<f64>>,
+    /// Rows whose time stamp repeated the previous row's, and which were given a time by
+    /// spreading their stamp's rows evenly to the next stamp.
+    pub repeated: usize,
 }
 
 /// Why a file is not a demonstration; the location is 1-based.
@@ -71,6 +80,7 @@ impl Demo {
             column,
             message,
         };
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let mut lines = text
             .lines()
             .enumerate()
@@ -90,7 +100,7 @@ impl Demo {
             return Err(err(
                 Some(header_line),
                 Some(1),
-                format!("the first column must be `t`, found `{}`", fields[0]),
+                format!("the first column must be `t`, found `{}`", clip(fields[0])),
             ));
         }
         if fields.len() < 2 {
@@ -107,7 +117,8 @@ impl Demo {
                     Some(header_line),
                     Some(k + 1),
                     format!(
-                        "`{name}` is not a DOF name (letters, digits, `_`, `-`, `.`; at most 64)"
+                        "`{}` is not a DOF name (letters, digits, `_`, `-`, `.`; at most 64)",
+                        clip(name)
                     ),
                 ));
             }
@@ -115,7 +126,7 @@ impl Demo {
                 return Err(err(
                     Some(header_line),
                     Some(k + 1),
-                    format!("DOF `{name}` appears twice"),
+                    format!("DOF `{}` appears twice", clip(name)),
                 ));
             }
             names.push((*name).to_string());
@@ -152,7 +163,7 @@ impl Demo {
                         err(
                             Some(line),
                             Some(k + 1),
-                            format!("`{v}` is not a number (column `{column_name}`)"),
+                            format!("`{}` is not a number (column `{column_name}`)", clip(v)),
                         )
                     })?
                 };
@@ -160,17 +171,23 @@ impl Demo {
                     return Err(err(
                         Some(line),
                         Some(k + 1),
-                        format!("`{v}` is not a finite number (column `{column_name}`)"),
+                        format!(
+                            "`{}` is not a finite number (column `{column_name}`)",
+                            clip(v)
+                        ),
                     ));
                 }
                 if k == 0 {
                     if let Some(&prev) = t.last()
-                        && x <= prev
+                        && x < prev
                     {
                         return Err(err(
                             Some(line),
                             Some(1),
-                            format!("t = {x} does not increase (previous row: {prev})"),
+                            format!(
+                                "t = {x} decreases (previous row: {prev}); time stamps may \
+                                 repeat but never go back"
+                            ),
                         ));
                     }
                     t.push(x);
@@ -187,7 +204,13 @@ impl Demo {
                 format!("{} data rows: at least two are needed", rows.len()),
             ));
         }
-        Ok(Self { names, t, rows })
+        let repeated = spread_repeated(&mut t).map_err(|m| err(None, None, m))?;
+        Ok(Self {
+            names,
+            t,
+            rows,
+            repeated,
+        })
     }
 
     /// Number of DOF.
@@ -215,6 +238,43 @@ impl Demo {
             ticks: self.ticks(dt),
         }
     }
+}
+
+/// Gives the rows of a repeated stamp times spread evenly up to the next stamp (after the last
+/// stamp, at the mean interval of the rows before it); `t` never decreases on entry and strictly
+/// increases on return. Returns the number of rows re-timed.
+fn spread_repeated(t: &mut [f64]) -> Result<usize, String> {
+    let mut repeated = 0;
+    let mut i = 0;
+    while i < t.len() {
+        let stamp = t[i];
+        let mut j = i + 1;
+        while j < t.len() && t[j] == stamp {
+            j += 1;
+        }
+        let k = j - i;
+        if k > 1 {
+            let step = if j < t.len() {
+                (t[j] - stamp) / k as f64
+            } else if i > 0 {
+                (stamp - t[0]) / i as f64
+            } else {
+                return Err(format!("every row has the time stamp t = {stamp}"));
+            };
+            for m in 1..k {
+                t[i + m] = stamp + m as f64 * step;
+            }
+            repeated += k - 1;
+        }
+        i = j;
+    }
+    if let Some(w) = t.windows(2).find(|w| w[1] <= w[0]) {
+        return Err(format!(
+            "time stamps {} and {} are too close to spread the rows between them",
+            w[0], w[1]
+        ));
+    }
+    Ok(repeated)
 }
 
 /// An iterator over a demonstration resampled onto ticks: (t, one value per DOF).
@@ -285,8 +345,13 @@ mod tests {
             ("t,x\n0,1\n0.1,inf\n", "demo.csv:3:2:", "not a finite"),
             ("t,x\n0,1\n0.1,\n", "demo.csv:3:2:", "missing value"),
             ("t,x\n0,1\n0.1\n", "demo.csv:3:", "1 values"),
-            ("t,x\n0,1\n0,2\n", "demo.csv:3:1:", "does not increase"),
-            ("t,x\n0.2,1\n0.1,2\n", "demo.csv:3:1:", "does not increase"),
+            (
+                "t,x\n0,1\n0,2\n",
+                "demo.csv:",
+                "every row has the time stamp",
+            ),
+            ("t,x\n0.2,1\n0.1,2\n", "demo.csv:3:1:", "decreases"),
+            ("t,x\n0,1\n1,1\n1,2\n0.5,3\n", "demo.csv:5:1:", "decreases"),
             ("t,x\n0,1\n", "demo.csv:", "at least two"),
             ("time,x\n0,1\n1,2\n", "demo.csv:1:1:", "must be `t`"),
             ("t,x,x\n0,1,1\n1,2,2\n", "demo.csv:1:3:", "twice"),
@@ -300,6 +365,95 @@ mod tests {
                 "{text:?}: {e}"
             );
         }
+    }
+
+    /// A signal with harmonics, as an exact function of time.
+    fn f(t: f64) -> f64 {
+        use std::f64::consts::TAU;
+        (TAU * 1.3 * t).sin() + 0.4 * (TAU * 2.6 * t + 0.7).cos()
+    }
+
+    fn csv(rows: impl Iterator<Item = (f64, f64)>) -> String {
+        let mut text = String::from("t,x\n");
+        for (stamp, value) in rows {
+            text.push_str(&format!("{stamp},{value}\n"));
+        }
+        text
+    }
+
+    #[test]
+    fn bursts_of_repeated_stamps_are_spread_to_the_next_stamp() {
+        // Sampled every 10 ms; a third of the rows carry the previous row's stamp.
+        let n = 600;
+        let stamp = |k: usize| if k % 3 == 1 { k - 1 } else { k } as f64 * 0.01;
+        let d = parse(&csv((0..n).map(|k| (stamp(k), f(k as f64 * 0.01))))).unwrap();
+        assert_eq!(d.repeated, n / 3);
+        for (k, t) in d.t.iter().enumerate() {
+            assert!((t - k as f64 * 0.01).abs() < 1e-12, "row {k}: t = {t}");
+        }
+        let worst = d
+            .resample(0.01)
+            .map(|(t, y)| (y[0] - f(t)).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-9, "worst error {worst}");
+    }
+
+    #[test]
+    fn a_coarse_logger_clock_is_spread_within_its_resolution() {
+        // Sampled every 10 ms, stamped by a 16 ms clock: runs of one or two rows per stamp.
+        let n = 1000;
+        let true_t = |k: usize| k as f64 * 0.01;
+        let stamp = |k: usize| (true_t(k) / 0.016).floor() * 0.016;
+        let d = parse(&csv((0..n).map(|k| (stamp(k), f(true_t(k)))))).unwrap();
+        assert!(d.repeated > n / 5, "{} repeated", d.repeated);
+        // Every row is re-timed within the clock's resolution of when it was sampled, and the
+        // resampled signal is within that much time of the exact function (|f'| < 14 /s).
+        for (k, t) in d.t.iter().enumerate().take(n - 2) {
+            assert!((t - true_t(k)).abs() <= 0.016, "row {k}: {t}");
+        }
+        let slope = std::f64::consts::TAU * (1.3 + 0.4 * 2.6);
+        let worst = d
+            .resample(0.01)
+            .filter(|(t, _)| *t < true_t(n - 3))
+            .map(|(t, y)| (y[0] - f(t)).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < slope * 0.016, "worst error {worst}");
+        // Without spreading (one row per stamp) the rows would be refused; with it the learner
+        // sees the whole signal.
+        assert_eq!(d.rows.len(), n);
+    }
+
+    #[test]
+    fn a_repeated_last_stamp_takes_the_mean_interval() {
+        let d = parse("t,x\n0,0\n0.1,1\n0.2,2\n0.2,3\n0.2,4\n").unwrap();
+        assert_eq!(d.repeated, 2);
+        let want = [0.0, 0.1, 0.2, 0.3, 0.4];
+        for (t, w) in d.t.iter().zip(want) {
+            assert!((t - w).abs() < 1e-12, "{:?}", d.t);
+        }
+    }
+
+    #[test]
+    fn a_byte_order_mark_is_not_part_of_the_header() {
+        let d = parse("\u{feff}t,x\r\n0,1\r\n1,2\r\n").unwrap();
+        assert_eq!(d.names, ["x"]);
+    }
+
+    #[test]
+    fn a_huge_bad_value_is_quoted_short() {
+        let huge = "9".repeat(50_000_000) + "x";
+        let e = parse(&format!("t,x\n0,1\n0.1,{huge}\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("demo.csv:3:2:") && e.len() < 300,
+            "{} bytes",
+            e.len()
+        );
+        let e = parse(&format!("t,{huge}\n0,1\n1,2\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.len() < 300, "{} bytes", e.len());
     }
 
     #[test]

@@ -5,11 +5,15 @@
 //! Errors name the file and, for text formats, the line and column.
 
 pub mod atomic;
+pub mod clip;
 pub mod demo;
+pub mod distinct;
 pub mod primitive_file;
 pub mod trace;
 
-pub use atomic::AtomicFile;
+pub use atomic::{AtomicFile, commit_all};
+pub use clip::clip;
 pub use demo::{Demo, DemoError};
+pub use distinct::{DistinctError, distinct};
 pub use primitive_file::PrimitiveFileError;
 pub use trace::TraceWriter;

@@ -1,8 +1,10 @@
-//! Primitive files: load with validation and errors naming the file, save atomically.
+//! Primitive files: load with validation and errors naming the file, save atomically; a
+//! primitive is saved only if loading it back would accept it.
 
 use crate::atomic::AtomicFile;
 use rhythm_learner::{Primitive, PrimitiveError};
 use std::fmt;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 /// A primitive file that could not be read or used.
@@ -18,8 +20,14 @@ pub struct PrimitiveFileError {
 #[derive(Debug, thiserror::Error)]
 pub enum PrimitiveFileErrorKind {
     /// It could not be read.
-    #[error("cannot read: {0}")]
+    #[error("{0}")]
     Io(#[from] std::io::Error),
+    /// It could not be written (the error names the path).
+    #[error("{0}")]
+    Write(std::io::Error),
+    /// What was to be saved is not a primitive the loader accepts; nothing was written.
+    #[error("not saved: the primitive would not load back ({0})")]
+    Unsaved(PrimitiveError),
     /// It is not a primitive this build can use.
     #[error(transparent)]
     Primitive(#[from] PrimitiveError),
@@ -35,6 +43,7 @@ impl fmt::Display for PrimitiveFileError {
             }) => {
                 write!(f, "{}:{line}:{column}: {message}", self.path.display())
             }
+            PrimitiveFileErrorKind::Write(e) => write!(f, "{e}"),
             other => write!(f, "{}: {other}", self.path.display()),
         }
     }
@@ -47,13 +56,40 @@ pub fn load(path: impl AsRef<Path>) -> Result<Primitive, PrimitiveFileError> {
         path: path.to_path_buf(),
         kind,
     };
-    let text = std::fs::read_to_string(path).map_err(|e| wrap(e.into()))?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| wrap(std::io::Error::new(e.kind(), format!("cannot read: {e}")).into()))?;
     Primitive::from_json(&text).map_err(|e| wrap(e.into()))
 }
 
-/// Writes a primitive atomically (temporary file, fsync, rename).
-pub fn save(path: impl AsRef<Path>, p: &Primitive) -> std::io::Result<()> {
-    AtomicFile::write(path, p.to_json().as_bytes())
+/// The JSON of `p` if [`load`] would accept it (the same parsing and validation), else why not.
+fn checked_json(path: &Path, p: &Primitive) -> Result<String, PrimitiveFileError> {
+    let json = p.to_json();
+    Primitive::from_json(&json).map_err(|e| PrimitiveFileError {
+        path: path.to_path_buf(),
+        kind: PrimitiveFileErrorKind::Unsaved(e),
+    })?;
+    Ok(json)
+}
+
+/// Writes a primitive atomically (temporary file, fsync, rename), if it is one [`load`] accepts.
+pub fn save(path: impl AsRef<Path>, p: &Primitive) -> Result<(), PrimitiveFileError> {
+    let path = path.as_ref();
+    let json = checked_json(path, p)?;
+    AtomicFile::write(path, json.as_bytes()).map_err(|e| PrimitiveFileError {
+        path: path.to_path_buf(),
+        kind: PrimitiveFileErrorKind::Write(e),
+    })
+}
+
+/// Writes a primitive into `file`, to be committed by the caller, if it is one [`load`] accepts.
+pub fn write(file: &mut AtomicFile, p: &Primitive) -> Result<(), PrimitiveFileError> {
+    let path = file.target().to_path_buf();
+    let json = checked_json(&path, p)?;
+    file.write_all(json.as_bytes())
+        .map_err(|e| PrimitiveFileError {
+            path,
+            kind: PrimitiveFileErrorKind::Write(e),
+        })
 }
 
 #[cfg(test)]
@@ -77,6 +113,24 @@ mod tests {
         let p = primitive();
         save(&path, &p).unwrap();
         assert_eq!(load(&path).unwrap(), p);
+    }
+
+    #[test]
+    fn a_primitive_the_loader_refuses_is_never_written() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("p.json");
+        let mut p = primitive();
+        p.dofs[0].scale = f64::INFINITY;
+        let e = save(&path, &p).unwrap_err().to_string();
+        assert!(
+            e.contains("p.json") && e.contains("would not load back"),
+            "{e}"
+        );
+        assert!(!path.exists());
+        let mut file = AtomicFile::create(&path).unwrap();
+        assert!(write(&mut file, &p).is_err());
+        drop(file);
+        assert!(std::fs::read_dir(dir.path()).unwrap().next().is_none());
     }
 
     #[test]

@@ -52,6 +52,11 @@ impl TraceWriter {
     pub fn commit(self) -> io::Result<()> {
         self.file.commit()
     }
+
+    /// The file being written, to commit together with others ([`crate::atomic::commit_all`]).
+    pub fn into_file(self) -> AtomicFile {
+        self.file
+    }
 }
 
 #[cfg(test)]

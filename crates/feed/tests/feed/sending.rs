@@ -97,3 +97,37 @@ fn a_send_error_is_counted_and_the_stream_goes_on() {
             .starts_with("sample 2 cannot be encoded")
     );
 }
+
+#[test]
+fn sends_to_a_port_where_nothing_listens_are_counted_as_refused() {
+    // A port that was just free: nothing listens there, and loopback answers each datagram with
+    // an ICMP "port unreachable".
+    let dead = std::net::UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap();
+    let counters = Arc::new(Counters::new());
+    let (producer, consumer) = queue::bounded(16, Overflow::Block, counters.clone());
+    for seq in 1..=10 {
+        producer.push(sample(seq)).unwrap();
+    }
+    drop(producer);
+    let mut limiter = RateLimiter::new(1000.0, 16).unwrap();
+    let mut sink = UdpSink::new(dead).unwrap();
+    run_sender(
+        &consumer,
+        &mut limiter,
+        &ManualClock::new(),
+        &mut sink,
+        &counters,
+    );
+    let stats = counters.snapshot();
+    // Every sample was either sent (and then refused) or not sent because the send reported an
+    // earlier refusal; the last refusal may arrive after the last send.
+    assert!(stats.refused >= 1, "{stats:?}");
+    assert!(
+        (10..=11).contains(&(stats.sent + stats.refused)),
+        "{stats:?}"
+    );
+    assert_eq!(stats.send_errors, 0, "{stats:?}");
+}

@@ -3,6 +3,7 @@
 //! every key with its meaning, unit and default.
 
 use anyhow::{Context, Result, anyhow, bail};
+use rhythm_io::clip;
 use rhythm_learner::LearnerParams;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -71,9 +72,10 @@ impl PerDof {
 pub fn load(file: Option<&Path>, sets: &[String]) -> Result<Config> {
     let mut root = match file {
         Some(path) => {
-            let text = std::fs::read_to_string(path)
+            let text = crate::bundled::read(path)
                 .with_context(|| format!("{}: cannot read", path.display()))?;
-            toml::from_str::<toml::Table>(&text).map_err(|e| anyhow!("{}: {e}", path.display()))?
+            toml::from_str::<toml::Table>(&text)
+                .map_err(|e| anyhow!("{}: {}", path.display(), clip_lines(&e.to_string())))?
         }
         None => toml::Table::new(),
     };
@@ -90,7 +92,7 @@ pub fn load(file: Option<&Path>, sets: &[String]) -> Result<Config> {
             let path = e.path().to_string();
             // toml appends its own "in `section`" line: the path already says where.
             let inner = e.into_inner().to_string();
-            let inner = inner.split("\nin `").next().unwrap_or_default().trim_end();
+            let inner = clip_lines(inner.split("\nin `").next().unwrap_or_default().trim_end());
             if path == "." {
                 anyhow!("{source}: {inner}")
             } else {
@@ -108,15 +110,21 @@ pub fn load(file: Option<&Path>, sets: &[String]) -> Result<Config> {
     Ok(config)
 }
 
+/// `text` with each line quoted at most [`rhythm_io::clip::MAX_QUOTED`] characters (a parser's
+/// message may quote the offending line whole).
+fn clip_lines(text: &str) -> String {
+    text.lines().map(clip).collect::<Vec<_>>().join("\n")
+}
+
 /// Sets the dotted key of `set` (`KEY=VALUE`) in `root`; VALUE is read as a TOML value, or as a
 /// string if it is not one.
 fn apply_set(root: &mut toml::Table, set: &str) -> Result<()> {
     let (key, value) = set
         .split_once('=')
-        .ok_or_else(|| anyhow!("--set `{set}`: expected KEY=VALUE"))?;
+        .ok_or_else(|| anyhow!("--set `{}`: expected KEY=VALUE", clip(set)))?;
     let key = key.trim();
     if key.is_empty() || key.split('.').any(str::is_empty) {
-        bail!("--set `{set}`: `{key}` is not a dotted key");
+        bail!("--set `{}`: `{}` is not a dotted key", clip(set), clip(key));
     }
     let value = value.trim();
     let value = toml::from_str::<toml::Table>(&format!("v = {value}"))
@@ -131,8 +139,9 @@ fn apply_set(root: &mut toml::Table, set: &str) -> Result<()> {
             .or_insert_with(|| toml::Value::Table(toml::Table::new()));
         table = entry.as_table_mut().ok_or_else(|| {
             anyhow!(
-                "--set `{set}`: `{}` is a value, not a section",
-                parts[..=i].join(".")
+                "--set `{}`: `{}` is a value, not a section",
+                clip(set),
+                clip(&parts[..=i].join("."))
             )
         })?;
     }
@@ -240,6 +249,28 @@ mod tests {
             .to_string();
         assert!(e.contains("learner.dt"), "{e}");
         assert!(load(None, &sets(&["noequals"])).is_err());
+    }
+
+    #[test]
+    fn a_huge_value_is_quoted_short() {
+        let huge = "x".repeat(1_000_000);
+        let e = load(None, &sets(&[&format!("learner.output.n={huge}")]))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("learner.output.n") && e.len() < 500,
+            "{} bytes",
+            e.len()
+        );
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("big.toml");
+        std::fs::write(&path, format!("[learner]\ndt = {huge}\n")).unwrap();
+        let e = load(Some(&path), &[]).unwrap_err().to_string();
+        assert!(
+            e.contains("big.toml") && e.len() < 1000,
+            "{} bytes",
+            e.len()
+        );
     }
 
     #[test]

@@ -1,5 +1,6 @@
 //! The `rhythm` command line: parses arguments and calls into the crates.
 
+mod bundled;
 mod cli;
 mod config;
 

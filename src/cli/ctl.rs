@@ -1,11 +1,13 @@
 //! `rhythm ctl`: one command to a running daemon over its control port, signed with the key in
 //! `daemon.control.key_file` when there is one; prints the reply (JSON for `status` and
-//! `recognize`) and exits non-zero unless the daemon answered Ok.
+//! `recognize`) and exits non-zero unless the daemon answered Ok. Its options go before or after
+//! the subcommand.
 
 use super::ConfigArgs;
 use anyhow::{Result, anyhow, bail};
 use rhythm_daemon::client;
 use rhythm_daemon::control::read_key;
+use rhythm_io::clip;
 use rhythm_wire::{Command, Modulation, Name, ReplyCode};
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -15,10 +17,10 @@ use std::time::Duration;
 #[derive(Debug, clap::Args)]
 pub struct CtlArgs {
     /// The daemon's control address [daemon.net.control].
-    #[arg(long, value_name = "ADDR")]
+    #[arg(long, value_name = "ADDR", global = true)]
     pub to: Option<SocketAddr>,
     /// The shared secret (hex) to sign with [daemon.control.key_file].
-    #[arg(long = "key-file", value_name = "FILE")]
+    #[arg(long = "key-file", value_name = "FILE", global = true)]
     pub key_file: Option<PathBuf>,
     #[command(flatten)]
     pub config: ConfigArgs,
@@ -35,8 +37,9 @@ pub enum CtlCommand {
         /// learn, replay or hold.
         mode: String,
     },
-    /// Modulate the replay: `omega=RAD_PER_S`, `r=FACTOR` (1 = the learned amplitude), `g=ANCHOR`
-    /// (the centre, in the DOF's normalised units; rad in joint space).
+    /// Modulate the replay: `omega=RAD_PER_S` (0 to 37.7, i.e. 6 Hz), `r=FACTOR` (0 to 3; 1 = the
+    /// learned amplitude), `g=ANCHOR` (-1 to 1: the centre, in the DOF's normalised units, where
+    /// its configured [min, max] is [-1, 1]). A value outside its range is refused.
     Set {
         /// One to three of omega=…, r=…, g=….
         #[arg(required = true, value_name = "KEY=VALUE")]
@@ -67,26 +70,27 @@ fn modulation(values: &[String]) -> Result<Modulation> {
     for v in values {
         let (key, value) = v
             .split_once('=')
-            .ok_or_else(|| anyhow!("`{v}`: expected KEY=VALUE with KEY omega, r or g"))?;
+            .ok_or_else(|| anyhow!("`{}`: expected KEY=VALUE with KEY omega, r or g", clip(v)))?;
         let x: f64 = value
             .trim()
             .parse()
-            .map_err(|_| anyhow!("`{v}`: `{value}` is not a number"))?;
+            .map_err(|_| anyhow!("`{}` is not a number", clip(v)))?;
         let slot = match key.trim() {
             "omega" => &mut m.omega,
             "r" => &mut m.r,
             "g" => &mut m.g,
-            other => bail!("`{other}`: the keys are omega, r and g"),
+            other => bail!("`{}`: the keys are omega, r and g", clip(other)),
         };
         if slot.replace(x).is_some() {
             bail!("`{key}` given twice");
         }
     }
+    rhythm_daemon::modulation::check(&m).map_err(|e| anyhow!("{e}: nothing sent"))?;
     Ok(m)
 }
 
 fn name(text: &str) -> Result<Name> {
-    Name::new(text).map_err(|e| anyhow!("name `{text}` {e}"))
+    Name::new(text).map_err(|e| anyhow!("name `{}` {e}", clip(text)))
 }
 
 /// Sends the command and prints the reply.
@@ -140,5 +144,9 @@ mod tests {
         assert!(modulation(&["w=1".into()]).is_err());
         assert!(modulation(&["r=1".into(), "r=2".into()]).is_err());
         assert!(modulation(&["g=x".into()]).is_err());
+        let e = modulation(&["r=100".into(), "g=5".into(), "omega=200".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("r = 100 is outside 0 to 3"), "{e}");
     }
 }

@@ -7,6 +7,7 @@ use super::ConfigArgs;
 use anyhow::{Context, Result};
 use rhythm_daemon::config::{LogConfig, LogFormat};
 use rhythm_daemon::{Daemon, Options};
+use std::io::IsTerminal as _;
 use std::path::PathBuf;
 
 /// Arguments of `rhythm daemon`.
@@ -24,7 +25,8 @@ pub struct DaemonArgs {
 }
 
 /// Installs the `tracing` subscriber on stderr as `[daemon.log]` says (RUST_LOG overrides the
-/// level). A subscriber installed before (in the same process) is kept.
+/// level), with colours only when stderr is a terminal. A subscriber installed before (in the
+/// same process) is kept.
 pub fn init_logging(log: &LogConfig) -> Result<()> {
     let filter = match tracing_subscriber::EnvFilter::try_from_default_env() {
         Ok(f) => f,
@@ -33,6 +35,7 @@ pub fn init_logging(log: &LogConfig) -> Result<()> {
     };
     let builder = tracing_subscriber::fmt()
         .with_writer(std::io::stderr)
+        .with_ansi(std::io::stderr().is_terminal())
         .with_env_filter(filter);
     let _ = match log.format {
         LogFormat::Plain => builder.try_init(),
@@ -44,6 +47,12 @@ pub fn init_logging(log: &LogConfig) -> Result<()> {
 /// Runs the daemon until it is stopped.
 pub fn run(args: DaemonArgs) -> Result<()> {
     let config = args.config.load()?;
+    if let Some(record) = &args.record {
+        rhythm_io::distinct(
+            &super::daemon_inputs(&args.config, &config.daemon),
+            &[("--record", record.as_path())],
+        )?;
+    }
     init_logging(&config.daemon.log)?;
     let options = Options {
         resume: args.resume,

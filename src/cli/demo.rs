@@ -202,6 +202,24 @@ pub fn run(args: DemoArgs) -> Result<()> {
         bail!("--phase must be 2 to 60 s, got {}", args.phase_seconds);
     }
     let mut config = args.config.load()?;
+    let store = args.out.join("store");
+    let outputs = [
+        ("the recording", args.out.join("demo.mcap")),
+        ("the report", args.out.join("report.json")),
+        ("the primitive", store.join("figure8.json")),
+        (
+            "the checkpoint",
+            store.join(rhythm_daemon::daemon::CHECKPOINT),
+        ),
+    ];
+    rhythm_io::distinct(
+        &super::daemon_inputs(&args.config, &config.daemon),
+        &outputs
+            .iter()
+            .map(|(role, p)| (*role, p.as_path()))
+            .collect::<Vec<_>>(),
+    )
+    .context("--out")?;
     // Quiet unless asked (RUST_LOG): the report is the output.
     let quiet = LogConfig {
         level: "warn".to_owned(),
@@ -216,7 +234,7 @@ pub fn run(args: DemoArgs) -> Result<()> {
     d.net.input = loopback;
     d.net.control = loopback;
     d.net.joint_state = loopback;
-    d.store.dir = args.out.join("store");
+    d.store.dir = store;
     d.input.dofs = vec![
         DofSource {
             name: "x".to_owned(),
@@ -243,7 +261,7 @@ pub fn run(args: DemoArgs) -> Result<()> {
     let model = if d.robot.model.as_os_str().is_empty() {
         RobotModel::hoap2()
     } else {
-        let text = std::fs::read_to_string(&d.robot.model)
+        let text = crate::bundled::read(&d.robot.model)
             .with_context(|| format!("{}: cannot read", d.robot.model.display()))?;
         RobotModel::from_toml_str(&text)?
     };

@@ -12,13 +12,13 @@ use rhythm_feed::line::LineFormat;
 use rhythm_feed::lines::{LinesOptions, feed_lines};
 use rhythm_feed::outlet::Outlet;
 use rhythm_feed::queue::Overflow;
+use rhythm_feed::record::CsvRecorder;
 use rhythm_feed::replay::{Replay, run_replay};
 use rhythm_feed::sender::{DEFAULT_BURST, DEFAULT_MAX_RATE, DEFAULT_QUEUE, Feeder, SendConfig};
 use rhythm_feed::stats::Stats;
 use rhythm_feed::synth::{HandParams, Synth};
 use rhythm_feed::synth_feed::{self, DEFAULT_RATE, run_synth};
 use rhythm_feed::{DEFAULT_DEVICE_ID, DEFAULT_TARGET};
-use rhythm_io::Demo;
 use std::net::{SocketAddr, ToSocketAddrs};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -118,7 +118,7 @@ pub struct StdinArgs {
 /// `rhythm feed csv`.
 #[derive(Debug, clap::Args)]
 pub struct CsvArgs {
-    /// The recording: header `t,<dof>,...`, t in seconds, strictly increasing.
+    /// The recording: header `t,<dof>,...`, t in seconds, never decreasing.
     pub file: PathBuf,
     /// Replay speed factor (2: twice as fast).
     #[arg(long, value_name = "X", default_value_t = 1.0)]
@@ -181,6 +181,10 @@ pub struct MouseArgs {
     /// Where the evdev devices are.
     #[arg(long, value_name = "DIR", default_value = INPUT_DIR)]
     pub input_dir: PathBuf,
+    /// Also write what is sent to this demonstration CSV (for `rhythm learn`), when the feed
+    /// ends (Ctrl-C).
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
 }
 
 /// `rhythm feed wiimote`.
@@ -196,6 +200,10 @@ pub struct WiimoteArgs {
     /// Where the evdev devices are.
     #[arg(long, value_name = "DIR", default_value = INPUT_DIR)]
     pub input_dir: PathBuf,
+    /// Also write what is sent to this demonstration CSV (for `rhythm learn`), when the feed
+    /// ends (Ctrl-C); samples with a channel out of sight are left out, and counted.
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
 }
 
 /// `rhythm feed list`.
@@ -289,6 +297,27 @@ fn write_synth_csv(s: &SynthArgs) -> Result<()> {
 /// A source ready to run on the worker thread.
 type Job = Box<dyn FnOnce(&mut Outlet<'_>) -> Result<()> + Send>;
 
+/// Where to record what is sent, and the channels' names.
+type Record = Option<(PathBuf, Vec<&'static str>)>;
+
+/// The CSV to record into (`--csv` of `mouse` and `wiimote`), with the source's channel names.
+fn record_of(source: &Source) -> Record {
+    match source {
+        Source::Mouse(a) => a.csv.clone().map(|p| {
+            let mut names = vec!["x", "y"];
+            if a.buttons {
+                names.push("buttons");
+            }
+            (p, names)
+        }),
+        Source::Wiimote(a) => a
+            .csv
+            .clone()
+            .map(|p| (p, rhythm_feed::event::WIIMOTE_CHANNELS.to_vec())),
+        _ => None,
+    }
+}
+
 /// Opens what the source needs and describes it, before anything is sent.
 fn prepare(source: Source, send: &SendArgs) -> Result<(Job, Overflow, String)> {
     Ok(match source {
@@ -315,7 +344,7 @@ fn prepare(source: Source, send: &SendArgs) -> Result<(Job, Overflow, String)> {
             (job, Overflow::Block, "stdin".into())
         }
         Source::Csv(a) => {
-            let demo = Demo::read(&a.file)?;
+            let demo = super::learn::read_demo(&a.file)?;
             let replay = Replay::new(demo, a.speed, a.looping)
                 .with_context(|| format!("{}", a.file.display()))?;
             if replay.row_rate() > send.max_rate {
@@ -397,7 +426,12 @@ fn describe(devices: &[OpenDevice]) -> String {
 }
 
 fn stream(source: Source, send: &SendArgs) -> Result<()> {
+    let record = record_of(&source);
     let (job, default_overflow, what) = prepare(source, send)?;
+    let recorder = match &record {
+        Some((path, names)) => Some(CsvRecorder::create(path, names)?),
+        None => None,
+    };
     let config = SendConfig {
         target: send.to,
         max_rate: send.max_rate,
@@ -412,7 +446,7 @@ fn stream(source: Source, send: &SendArgs) -> Result<()> {
             .and_then(|_| signal_hook::flag::register(signal, stop.clone()))
             .context("installing the Ctrl-C handler")?;
     }
-    let (queue, feeder) = Feeder::start(&config)?;
+    let (queue, feeder) = Feeder::start_recording(&config, recorder)?;
     eprintln!(
         "rhythm feed: {what} → {} (device {}, at most {} datagrams/s, queue of {} that {})",
         config.target,
@@ -453,7 +487,7 @@ fn stream(source: Source, send: &SendArgs) -> Result<()> {
     let result = worker
         .join()
         .map_err(|_| anyhow!("the source thread panicked"))?;
-    let stats = feeder.finish();
+    let (stats, recorder) = feeder.finish_recording();
     eprintln!(
         "rhythm feed: {}{}",
         if stop.load(Ordering::Relaxed) {
@@ -463,6 +497,19 @@ fn stream(source: Source, send: &SendArgs) -> Result<()> {
         },
         summary(&stats, send.to)
     );
+    if let (Some((path, _)), Some(r)) = (&record, recorder) {
+        let done = r.commit()?;
+        eprintln!(
+            "rhythm feed: recorded {} samples to {}{}",
+            done.rows,
+            path.display(),
+            if done.skipped > 0 {
+                format!(" ({} left out: a channel had no reading)", done.skipped)
+            } else {
+                String::new()
+            }
+        );
+    }
     result
 }
 

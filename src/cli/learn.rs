@@ -6,14 +6,15 @@
 
 use super::ConfigArgs;
 use anyhow::{Context, Result, anyhow};
-use rhythm_io::{Demo, TraceWriter, primitive_file};
+use rhythm_io::{AtomicFile, Demo, TraceWriter, commit_all, primitive_file};
 use rhythm_learner::Learner;
 use std::path::PathBuf;
 
 /// Arguments of `rhythm learn`.
 #[derive(Debug, clap::Args)]
 pub struct LearnArgs {
-    /// The demonstration: CSV with header `t,<dof>,<dof>,...`, t in seconds, strictly increasing.
+    /// The demonstration: CSV with header `t,<dof>,<dof>,...`, t in seconds, never decreasing
+    /// (the rows of a repeated time stamp are spread evenly up to the next stamp, and counted).
     pub demo: PathBuf,
     /// Where to write the learned primitive (JSON).
     #[arg(long, value_name = "OUT.json")]
@@ -25,11 +26,49 @@ pub struct LearnArgs {
     pub config: ConfigArgs,
 }
 
+/// Refuses outputs that are an input or each other (by file identity, not spelling).
+fn check_outputs(args: &LearnArgs) -> Result<()> {
+    let mut inputs = vec![("the demonstration", args.demo.as_path())];
+    if let Some(c) = &args.config.config {
+        inputs.push(("--config", c.as_path()));
+    }
+    rhythm_io::distinct(
+        &inputs,
+        &[
+            ("--primitive", args.primitive.as_path()),
+            ("--trace", args.trace.as_path()),
+        ],
+    )?;
+    Ok(())
+}
+
+/// Reads the demonstration (a shipped example from the copy built in, outside the repository).
+pub fn read_demo(path: &std::path::Path) -> Result<Demo> {
+    if path.exists() {
+        return Ok(Demo::read(path)?);
+    }
+    let text =
+        crate::bundled::read(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    Ok(Demo::parse(&text, path)?)
+}
+
+/// Says what was done to the demonstration's time stamps, if anything.
+fn input_notes(demo: &Demo) {
+    if demo.repeated > 0 {
+        println!(
+            "  {} of {} rows repeated the previous time stamp: spread evenly to the next stamp",
+            demo.repeated,
+            demo.t.len()
+        );
+    }
+}
+
 /// Learns the demonstration and writes the primitive and the trace.
 pub fn run(args: LearnArgs) -> Result<()> {
+    check_outputs(&args)?;
     let config = args.config.load()?;
     let params = config.learner;
-    let demo = Demo::read(&args.demo)?;
+    let demo = read_demo(&args.demo)?;
     let mut learner = Learner::new(&params, demo.n_dof()).map_err(|e| anyhow!("{e}"))?;
     let names = &demo.names;
     let per_clock = learner.n_clocks() > 1;
@@ -45,6 +84,7 @@ pub fn run(args: LearnArgs) -> Result<()> {
         }
     }
     let mut trace = TraceWriter::create(&args.trace, &header)?;
+    let mut primitive_out = AtomicFile::create(&args.primitive)?;
     let mut row = vec![0.0; header.len()];
     // Squared learning errors of the last 5 s, per DOF, for the summary.
     let tail_from = demo.t[0] + (demo.duration() - 5.0).max(0.0);
@@ -74,8 +114,8 @@ pub fn run(args: LearnArgs) -> Result<()> {
     }
     let ticks = trace.rows();
     let primitive = learner.primitive(names);
-    trace.commit()?;
-    primitive_file::save(&args.primitive, &primitive)?;
+    primitive_file::write(&mut primitive_out, &primitive)?;
+    commit_all(vec![trace.into_file(), primitive_out])?;
     println!(
         "learned {} DOF from {}: {ticks} ticks ({:.2} s at dt = {} s)",
         names.len(),
@@ -83,6 +123,7 @@ pub fn run(args: LearnArgs) -> Result<()> {
         ticks as f64 * params.dt,
         params.dt
     );
+    input_notes(&demo);
     for (d, name) in names.iter().enumerate() {
         let omega = learner.omega(learner.clock_of(d));
         let (sum, count) = tail[d];

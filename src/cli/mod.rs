@@ -15,7 +15,7 @@ pub mod soak;
 use crate::config::{self, Config};
 use anyhow::Result;
 use clap::{Args, Subcommand};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// A subcommand of `rhythm`.
 #[derive(Debug, Subcommand)]
@@ -74,11 +74,32 @@ impl Command {
 #[derive(Debug, Clone, Args)]
 pub struct ConfigArgs {
     /// Configuration file (TOML, the keys of config/rhythm.toml); defaults apply without one.
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", global = true)]
     pub config: Option<PathBuf>,
     /// Override one key of the configuration, e.g. `--set learner.output.n=50`; repeatable.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
+    #[arg(long = "set", value_name = "KEY=VALUE", global = true)]
     pub sets: Vec<String>,
+}
+
+/// The files a daemon configuration reads (key file, robot model), beside `--config` itself,
+/// as inputs for [`rhythm_io::distinct`].
+pub fn daemon_inputs<'a>(
+    args: &'a ConfigArgs,
+    daemon: &'a rhythm_daemon::DaemonConfig,
+) -> Vec<(&'static str, &'a Path)> {
+    let mut inputs = Vec::new();
+    if let Some(c) = &args.config {
+        inputs.push(("--config", c.as_path()));
+    }
+    for (role, path) in [
+        ("daemon.control.key_file", &daemon.control.key_file),
+        ("daemon.robot.model", &daemon.robot.model),
+    ] {
+        if !path.as_os_str().is_empty() {
+            inputs.push((role, path.as_path()));
+        }
+    }
+    inputs
 }
 
 impl ConfigArgs {

@@ -1,7 +1,7 @@
 //! `rhythm plot TRACE.csv|RECORDING.mcap --out FILE.svg|FILE.png`: a picture of what was learned.
 //!
-//! The trace of `rhythm learn` or `rhythm replay`, or a recording of `rhythm daemon --record`,
-//! drawn as the overview of `rhythm_plot::overview`; the kernels drawn are the configuration's
+//! The trace of `rhythm learn` or `rhythm replay`, a recording of `rhythm daemon --record`, or
+//! a demonstration CSV before it is learned, drawn as the overview of `rhythm_plot::overview`; the kernels drawn are the configuration's
 //! `learner.output.n` and width, so pass the same `--config`/`--set` as to `rhythm learn`.
 
 use super::ConfigArgs;
@@ -13,7 +13,8 @@ use std::path::PathBuf;
 /// Arguments of `rhythm plot`.
 #[derive(Debug, clap::Args)]
 pub struct PlotArgs {
-    /// A trace CSV of `rhythm learn` or `rhythm replay`, or an MCAP recording of the daemon.
+    /// A trace CSV of `rhythm learn` or `rhythm replay`, an MCAP recording of the daemon, or a
+    /// demonstration CSV (`t,<dof>,...`) to look at before learning it.
     pub input: PathBuf,
     /// The picture to write; its extension picks the format: .svg or .png.
     #[arg(long, value_name = "FILE.svg|FILE.png")]
@@ -39,6 +40,11 @@ pub fn run(args: PlotArgs) -> Result<()> {
             args.tail
         );
     }
+    let mut inputs = vec![("the trace", args.input.as_path())];
+    if let Some(c) = &args.config.config {
+        inputs.push(("--config", c.as_path()));
+    }
+    rhythm_io::distinct(&inputs, &[("--out", args.out.as_path())])?;
     let config = args.config.load()?;
     let trace = Trace::read(&args.input)?;
     let options = Options {
@@ -49,13 +55,24 @@ pub fn run(args: PlotArgs) -> Result<()> {
     let figure = overview::figure(&trace, &options);
     rhythm_plot::save(&figure, &args.out)?;
     let (w, h) = figure.size();
+    let what = if trace.kind == rhythm_plot::trace::TraceKind::Demonstration {
+        format!(
+            "a demonstration, {} DOF, {} samples",
+            trace.dofs.len(),
+            trace.t.len()
+        )
+    } else {
+        format!(
+            "{} DOF, {} clock{}, {} ticks",
+            trace.dofs.len(),
+            trace.clocks.len(),
+            if trace.clocks.len() == 1 { "" } else { "s" },
+            trace.t.len()
+        )
+    };
     println!(
-        "plotted {} ({} DOF, {} clock{}, {} ticks over {:.2} s) into {} ({w} × {h} px, {} panels)",
+        "plotted {} ({what} over {:.2} s) into {} ({w} × {h} px, {} panels)",
         args.input.display(),
-        trace.dofs.len(),
-        trace.clocks.len(),
-        if trace.clocks.len() == 1 { "" } else { "s" },
-        trace.t.len(),
         trace.duration(),
         args.out.display(),
         figure.panels.len()

@@ -31,6 +31,11 @@ pub fn run(args: ReplayArgs) -> Result<()> {
             args.seconds
         );
     }
+    let mut inputs = vec![("the primitive", args.primitive.as_path())];
+    if let Some(c) = &args.config.config {
+        inputs.push(("--config", c.as_path()));
+    }
+    rhythm_io::distinct(&inputs, &[("--trace", args.trace.as_path())])?;
     let config = args.config.load()?;
     let primitive = primitive_file::load(&args.primitive)?;
     let mut learner = Learner::from_primitive(&primitive)

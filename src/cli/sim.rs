@@ -4,8 +4,9 @@
 //! Settings, later ones winning: the built-in defaults, `--sim-config` (default
 //! `config/sim.toml` if it exists), the dedicated flags (`--listen`, `--peer`, `--state-to`,
 //! `--faults`, `--state-faults`, `--no-realtime`), then each `--set KEY=VALUE`. The robot is
-//! `--config` (default `config/hoap2.toml` if it exists, else the built-in HOAP-2 model, which
-//! equals the shipped file).
+//! `--config` (default `config/hoap2.toml`). Outside the repository, the shipped
+//! `config/hoap2.toml` and `config/sim.toml` are built into the binary, and a line on stderr
+//! says that they were used.
 
 use std::io::{IsTerminal as _, Write as _};
 use std::net::SocketAddr;
@@ -22,12 +23,12 @@ const SIM_FILE: &str = "config/sim.toml";
 /// Arguments of `rhythm sim`.
 #[derive(Debug, clap::Args)]
 pub struct SimArgs {
-    /// Robot model (the schema of config/hoap2.toml). Default: config/hoap2.toml if it exists,
-    /// else the built-in HOAP-2.
+    /// Robot model (the schema of config/hoap2.toml). Default: config/hoap2.toml, or the copy
+    /// built into the binary when the working directory has none.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
-    /// Simulator settings (the [sim] tables of config/sim.toml). Default: config/sim.toml if it
-    /// exists, else the built-in defaults.
+    /// Simulator settings (the [sim] tables of config/sim.toml). Default: config/sim.toml, or
+    /// the copy built into the binary when the working directory has none.
     #[arg(long = "sim-config", value_name = "FILE")]
     pub sim_config: Option<PathBuf>,
     /// UDP address to bind: targets and commands come here [network.listen, 127.0.0.1:7400].
@@ -64,28 +65,17 @@ pub struct SimArgs {
     pub report: Option<PathBuf>,
 }
 
-/// Reads `given`, or `default` if it exists; `None` when neither applies.
-fn read_optional(given: Option<&Path>, default: &str) -> Result<Option<(String, String)>> {
-    let path = match given {
-        Some(p) => p.to_path_buf(),
-        None if Path::new(default).exists() => PathBuf::from(default),
-        None => return Ok(None),
-    };
-    let text = std::fs::read_to_string(&path)
-        .with_context(|| format!("{}: cannot read", path.display()))?;
-    Ok(Some((text, path.display().to_string())))
+/// Reads `given`, else `default` (from the working directory, or the copy built in).
+fn read_or_default(given: Option<&Path>, default: &str) -> Result<(String, String)> {
+    let path = given.unwrap_or(Path::new(default));
+    let text =
+        crate::bundled::read(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    Ok((text, path.display().to_string()))
 }
 
 fn load(args: &SimArgs) -> Result<(RobotModel, SimConfig)> {
-    let model = match read_optional(args.config.as_deref(), ROBOT_FILE)? {
-        Some((text, origin)) => {
-            RobotModel::from_toml_str(&text).map_err(|e| anyhow!("{origin}: {e}"))?
-        }
-        None => {
-            tracing::info!("no {ROBOT_FILE}: using the built-in HOAP-2 model");
-            RobotModel::hoap2()
-        }
-    };
+    let (text, origin) = read_or_default(args.config.as_deref(), ROBOT_FILE)?;
+    let model = RobotModel::from_toml_str(&text).map_err(|e| anyhow!("{origin}: {e}"))?;
     let mut sets = Vec::new();
     if let Some(a) = args.listen {
         sets.push(format!("network.listen={a}"));
@@ -106,12 +96,8 @@ fn load(args: &SimArgs) -> Result<(RobotModel, SimConfig)> {
         sets.push("timing.realtime=false".to_owned());
     }
     sets.extend(args.sets.iter().cloned());
-    let file = read_optional(args.sim_config.as_deref(), SIM_FILE)?;
-    let mut config = SimConfig::from_toml_with_sets(
-        file.as_ref()
-            .map(|(text, origin)| (text.as_str(), origin.as_str())),
-        &sets,
-    )?;
+    let (text, origin) = read_or_default(args.sim_config.as_deref(), SIM_FILE)?;
+    let mut config = SimConfig::from_toml_with_sets(Some((text.as_str(), origin.as_str())), &sets)?;
     for p in &args.pushes {
         config.push.push(push_from_pairs(p)?);
     }

@@ -90,6 +90,25 @@ pub fn run(args: SoakArgs) -> Result<()> {
         );
     }
     let config = args.config.load()?;
+    let report_path = args
+        .report
+        .clone()
+        .unwrap_or_else(|| args.out.join("report.json"));
+    let written = [
+        "rhythm.toml",
+        "sim.log",
+        "daemon.log",
+        "load.log",
+        "sim.json",
+    ]
+    .map(|name| args.out.join(name));
+    let mut outputs: Vec<(&str, &std::path::Path)> =
+        written.iter().map(|p| ("--out", p.as_path())).collect();
+    outputs.push(("--report", report_path.as_path()));
+    rhythm_io::distinct(
+        &super::daemon_inputs(&args.config, &config.daemon),
+        &outputs,
+    )?;
     let interrupt = Arc::new(AtomicBool::new(false));
     for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         signal_hook::flag::register(signal, interrupt.clone())
@@ -110,7 +129,7 @@ pub fn run(args: SoakArgs) -> Result<()> {
     };
     let report = rhythm_soak::run(&opts)?;
     let json = serde_json::to_string_pretty(&report)?;
-    let path = args.report.unwrap_or_else(|| args.out.join("report.json"));
+    let path = report_path;
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("{}: cannot create", dir.display()))?;

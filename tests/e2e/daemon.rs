@@ -1,26 +1,20 @@
 //! `rhythm daemon`, `rhythm ctl`, `rhythm sim` and `rhythm feed` as separate processes over
 //! loopback UDP: learn → replay of a 2-DOF demonstration through the simulated arm, hot switches
 //! at random ticks, kill -9 and `--resume`, control refused without the key, a port in use.
+//!
+//! Every process binds port 0 and the test reads the address it got from its log, so parallel
+//! tests never race for a port.
 
-use crate::support::{repo, rhythm};
+use crate::support::{deaf_port, repo, rhythm};
+use crossbeam_channel::Receiver;
 use rand::{Rng, SeedableRng};
 use rhythm_robot::RobotModel;
 use serde_json::Value;
+use std::io::BufRead as _;
 use std::net::UdpSocket;
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
-
-/// Ports the OS says are free now (bound and released; the tests bind them right after).
-fn free_ports(n: usize) -> Vec<u16> {
-    let sockets: Vec<UdpSocket> = (0..n)
-        .map(|_| UdpSocket::bind("127.0.0.1:0").unwrap())
-        .collect();
-    sockets
-        .iter()
-        .map(|s| s.local_addr().unwrap().port())
-        .collect()
-}
 
 /// A child process that is killed if the test ends early.
 struct Proc(Child);
@@ -58,15 +52,91 @@ fn spawn(dir: &Path, args: &[&str]) -> Proc {
     Proc(child)
 }
 
-/// The daemon's configuration for these ports, written to `dir/rhythm.toml`.
-fn write_config(dir: &Path, [input, control, state, robot]: [u16; 4], extra: &str) {
+/// Spawns with its log at `info` on a pipe, read line by line into the returned channel (the
+/// pipe is drained for the process's whole life).
+fn spawn_logged(dir: &Path, args: &[&str]) -> (Proc, Receiver<String>) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_rhythm"))
+        .args(args)
+        .current_dir(dir)
+        .env("RUST_LOG", "info")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the rhythm binary runs");
+    let stderr = child.stderr.take().unwrap();
+    let (tx, rx) = crossbeam_channel::unbounded();
+    std::thread::spawn(move || {
+        for line in std::io::BufReader::new(stderr).lines() {
+            let Ok(line) = line else { return };
+            let _ = tx.send(line);
+        }
+    });
+    (Proc(child), rx)
+}
+
+/// The first log line containing `marker`, waiting at most 20 s; no line may carry colour
+/// codes (stderr is a pipe).
+fn logged_line(log: &Receiver<String>, marker: &str) -> String {
+    let deadline = Instant::now() + Duration::from_secs(20);
+    loop {
+        let line = log
+            .recv_deadline(deadline)
+            .unwrap_or_else(|_| panic!("no log line with `{marker}` within 20 s"));
+        assert!(
+            !line.contains('\x1b'),
+            "colour codes in a log that is not a terminal: {line:?}"
+        );
+        if line.contains(marker) {
+            return line;
+        }
+    }
+}
+
+/// The value of `key=VALUE` in a log line.
+fn field(line: &str, key: &str) -> String {
+    let at = line
+        .find(&format!(" {key}="))
+        .unwrap_or_else(|| panic!("no `{key}=` in {line}"));
+    let value = &line[at + key.len() + 2..];
+    value.split_whitespace().next().unwrap().to_owned()
+}
+
+/// A daemon bound to port 0 everywhere, with its input and control addresses from its log.
+struct Running {
+    proc: Proc,
+    input: String,
+    control: String,
+}
+
+fn start_daemon(dir: &Path, args: &[&str]) -> Running {
+    let (proc, log) = spawn_logged(dir, args);
+    let line = logged_line(&log, "daemon running");
+    Running {
+        proc,
+        input: field(&line, "input"),
+        control: field(&line, "control"),
+    }
+}
+
+/// The simulated arm bound to port 0, with the address it listens on from its log.
+fn start_sim(dir: &Path, args: &[&str]) -> (Proc, String) {
+    let mut all = vec!["sim", "--listen", "127.0.0.1:0"];
+    all.extend_from_slice(args);
+    let (proc, log) = spawn_logged(dir, &all);
+    let line = logged_line(&log, "joint server running");
+    (proc, field(&line, "listen"))
+}
+
+/// The daemon's configuration (every port 0, the robot at `robot`), written to
+/// `dir/rhythm.toml`.
+fn write_config(dir: &Path, robot: &str, extra: &str) {
     let text = format!(
         r#"
 [daemon.net]
-input = "127.0.0.1:{input}"
-control = "127.0.0.1:{control}"
-joint_state = "127.0.0.1:{state}"
-robot = "127.0.0.1:{robot}"
+input = "127.0.0.1:0"
+control = "127.0.0.1:0"
+joint_state = "127.0.0.1:0"
+robot = "{robot}"
 
 [daemon.input]
 dofs = [
@@ -82,8 +152,8 @@ dir = "store"
     std::fs::write(dir.join("rhythm.toml"), text).unwrap();
 }
 
-fn ctl(dir: &Path, args: &[&str]) -> Result<String, String> {
-    let mut all = vec!["ctl", "--config", "rhythm.toml"];
+fn ctl(dir: &Path, to: &str, args: &[&str]) -> Result<String, String> {
+    let mut all = vec!["ctl", "--config", "rhythm.toml", "--to", to];
     all.extend_from_slice(args);
     let out = rhythm(dir, &all);
     if out.status.success() {
@@ -93,15 +163,15 @@ fn ctl(dir: &Path, args: &[&str]) -> Result<String, String> {
     }
 }
 
-fn status(dir: &Path) -> Value {
-    serde_json::from_str(&ctl(dir, &["status"]).expect("status")).expect("status is JSON")
+fn status(dir: &Path, to: &str) -> Value {
+    serde_json::from_str(&ctl(dir, to, &["status"]).expect("status")).expect("status is JSON")
 }
 
 /// Polls status until `ready` holds, for at most `limit`.
-fn wait_for(dir: &Path, limit: Duration, ready: impl Fn(&Value) -> bool) -> Value {
+fn wait_for(dir: &Path, to: &str, limit: Duration, ready: impl Fn(&Value) -> bool) -> Value {
     let start = Instant::now();
     loop {
-        if let Ok(text) = ctl(dir, &["status"]) {
+        if let Ok(text) = ctl(dir, to, &["status"]) {
             let s: Value = serde_json::from_str(&text).unwrap();
             if ready(&s) {
                 return s;
@@ -125,28 +195,18 @@ fn all_locked(s: &Value) -> bool {
 fn learn_then_replay_through_the_simulated_arm_with_hot_switches() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let ports = free_ports(4);
-    let [input, control, state, robot] = [ports[0], ports[1], ports[2], ports[3]];
-    write_config(d, [input, control, state, robot], "");
-    let listen = format!("127.0.0.1:{robot}");
-    let state_to = format!("127.0.0.1:{state}");
-    let sim = spawn(
-        d,
-        &[
-            "sim",
-            "--listen",
-            &listen,
-            "--state-to",
-            &state_to,
-            "--report",
-            "sim.json",
-        ],
-    );
-    let daemon = spawn(
+    // The sim answers the sender of the latest target: the daemon's joint-state socket.
+    let (sim, listen) = start_sim(d, &["--report", "sim.json"]);
+    write_config(d, &listen, "");
+    let Running {
+        proc: daemon,
+        input: to,
+        control,
+    } = start_daemon(
         d,
         &["daemon", "--config", "rhythm.toml", "--record", "run.mcap"],
     );
-    let to = format!("127.0.0.1:{input}");
+    let c = control.as_str();
     let _feed = spawn(
         d,
         &[
@@ -162,7 +222,7 @@ fn learn_then_replay_through_the_simulated_arm_with_hot_switches() {
         ],
     );
     // Learning: the clocks lock and the arm follows the learner's output.
-    let learned = wait_for(d, Duration::from_secs(40), all_locked);
+    let learned = wait_for(d, c, Duration::from_secs(40), all_locked);
     assert_eq!(learned["robot"]["link"], "up", "{learned}");
     let omega = learned["omega"][0].as_f64().unwrap();
     let true_omega = std::f64::consts::TAU * 1.5;
@@ -171,9 +231,9 @@ fn learn_then_replay_through_the_simulated_arm_with_hot_switches() {
         "Ω = {omega}, demonstration ≈ {true_omega}"
     );
 
-    ctl(d, &["mode", "replay"]).unwrap();
+    ctl(d, c, &["mode", "replay"]).unwrap();
     std::thread::sleep(Duration::from_secs(2));
-    let replaying = status(d);
+    let replaying = status(d, c);
     assert_eq!(replaying["mode"], "replay");
     // The arm follows: the hand's error to the applied target stays within a few mm.
     let hand = replaying["tracking"]["hand_mm"].as_array().unwrap();
@@ -195,14 +255,14 @@ fn learn_then_replay_through_the_simulated_arm_with_hot_switches() {
     ];
     for _ in 0..12 {
         std::thread::sleep(Duration::from_millis(rng.random_range(30..400)));
-        let c = commands[rng.random_range(0..commands.len())];
+        let command = commands[rng.random_range(0..commands.len())];
         // Modulation outside replay is refused (and says so); every switch is accepted.
-        let _ = ctl(d, c);
+        let _ = ctl(d, c, command);
     }
-    ctl(d, &["mode", "replay"]).unwrap();
+    ctl(d, c, &["mode", "replay"]).unwrap();
     std::thread::sleep(Duration::from_millis(500));
-    let last = status(d);
-    ctl(d, &["shutdown"]).unwrap();
+    let last = status(d, c);
+    ctl(d, c, &["shutdown"]).unwrap();
     assert!(
         daemon.wait_exit(Duration::from_secs(10)),
         "the daemon did not stop cleanly"
@@ -263,10 +323,15 @@ fn wait_recording(path: &Path) -> Vec<rhythm_daemon::record::Recorded> {
 fn kill_9_then_resume_continues_replay_from_the_checkpoint() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let ports = free_ports(4);
-    write_config(d, [ports[0], ports[1], ports[2], ports[3]], "");
-    let mut daemon = spawn(d, &["daemon", "--config", "rhythm.toml"]);
-    let to = format!("127.0.0.1:{}", ports[0]);
+    // No joint server: the daemon sends no target before a joint state.
+    let (_robot, robot) = deaf_port();
+    write_config(d, &robot, "");
+    let Running {
+        proc: mut daemon,
+        input: to,
+        control,
+    } = start_daemon(d, &["daemon", "--config", "rhythm.toml"]);
+    let c = control.as_str();
     let feed = spawn(
         d,
         &[
@@ -279,12 +344,15 @@ fn kill_9_then_resume_continues_replay_from_the_checkpoint() {
             "1.5",
         ],
     );
-    let learned = wait_for(d, Duration::from_secs(40), |s| {
+    let learned = wait_for(d, c, Duration::from_secs(40), |s| {
         all_locked(s) && s["checkpoints"].as_u64().unwrap_or(0) >= 3
     });
     drop(feed);
     // Let one more checkpoint land, then kill the daemon without a chance to clean up.
-    std::thread::sleep(Duration::from_millis(1200));
+    let landed = learned["checkpoints"].as_u64().unwrap();
+    wait_for(d, c, Duration::from_secs(10), |s| {
+        s["checkpoints"].as_u64().unwrap_or(0) > landed
+    });
     daemon.0.kill().unwrap();
     daemon.0.wait().unwrap();
     let checkpoint: Value =
@@ -293,23 +361,24 @@ fn kill_9_then_resume_continues_replay_from_the_checkpoint() {
     let saved_omega = checkpoint["clocks"][0]["omega"].as_f64().unwrap();
     assert!((saved_omega / learned["omega"][0].as_f64().unwrap() - 1.0).abs() < 0.05);
 
-    let resumed = spawn(d, &["daemon", "--config", "rhythm.toml", "--resume"]);
-    let s = wait_for(d, Duration::from_secs(10), |s| s["mode"] == "replay");
+    let resumed = start_daemon(d, &["daemon", "--config", "rhythm.toml", "--resume"]);
+    let c = resumed.control.as_str();
+    let s = wait_for(d, c, Duration::from_secs(10), |s| s["mode"] == "replay");
     assert_eq!(s["learned"], true);
     let omega = s["omega"][0].as_f64().unwrap();
     assert!(
         (omega - saved_omega).abs() < 1e-3,
         "resumed at Ω = {omega}, saved {saved_omega}"
     );
-    ctl(d, &["shutdown"]).unwrap();
-    assert!(resumed.wait_exit(Duration::from_secs(10)));
+    ctl(d, c, &["shutdown"]).unwrap();
+    assert!(resumed.proc.wait_exit(Duration::from_secs(10)));
 }
 
 #[test]
 fn control_is_refused_without_the_key_and_counted() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let ports = free_ports(4);
+    let (_robot, robot) = deaf_port();
     std::fs::write(
         d.join("key.hex"),
         "00112233445566778899aabbccddeeff00112233445566778899aabbccddeeff\n",
@@ -322,27 +391,31 @@ fn control_is_refused_without_the_key_and_counted() {
     .unwrap();
     write_config(
         d,
-        [ports[0], ports[1], ports[2], ports[3]],
+        &robot,
         "\n[daemon.control]\nkey_file = \"key.hex\"\ntimeout_ms = 300\n",
     );
-    let daemon = spawn(d, &["daemon", "--config", "rhythm.toml"]);
-    wait_for(d, Duration::from_secs(10), |s| s["mode"] == "learn");
+    let Running {
+        proc: daemon,
+        control,
+        ..
+    } = start_daemon(d, &["daemon", "--config", "rhythm.toml"]);
+    let c = control.as_str();
+    wait_for(d, c, Duration::from_secs(10), |s| s["mode"] == "learn");
     // Unsigned, and signed with the wrong key: no reply, nothing done.
-    let to = format!("127.0.0.1:{}", ports[1]);
-    let unsigned = rhythm(d, &["ctl", "--to", &to, "mode", "hold"]);
+    let unsigned = rhythm(d, &["ctl", "--to", c, "mode", "hold"]);
     assert!(!unsigned.status.success());
     assert!(String::from_utf8_lossy(&unsigned.stderr).contains("no reply"));
-    let forged = ctl(d, &["--key-file", "wrong.hex", "mode", "hold"]);
+    let forged = ctl(d, c, &["--key-file", "wrong.hex", "mode", "hold"]);
     assert!(forged.is_err());
-    let s = status(d);
+    let s = status(d, c);
     assert_eq!(s["mode"], "learn", "a refused command was acted on");
     // ports.control = [rx, ok, refused, tx, tx_err]: two refused, the status requests served.
-    let c = s["ports"]["control"].as_array().unwrap();
-    assert!(c[2].as_u64().unwrap() >= 2, "{c:?}");
+    let counts = s["ports"]["control"].as_array().unwrap();
+    assert!(counts[2].as_u64().unwrap() >= 2, "{counts:?}");
     // Replay before anything was learned is refused, with a reason.
-    let e = ctl(d, &["mode", "replay"]).unwrap_err();
+    let e = ctl(d, c, &["mode", "replay"]).unwrap_err();
     assert!(e.contains("nothing learned yet"), "{e}");
-    ctl(d, &["shutdown"]).unwrap();
+    ctl(d, c, &["shutdown"]).unwrap();
     assert!(daemon.wait_exit(Duration::from_secs(10)));
 }
 

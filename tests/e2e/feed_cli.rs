@@ -1,6 +1,6 @@
 //! `rhythm feed`: the binary's sources end to end into a test socket on loopback.
 
-use crate::support::rhythm;
+use crate::support::{deaf_port, rhythm};
 use rhythm_wire::{InputSample, MAX_DATAGRAM, Message};
 use std::io::Write;
 use std::net::UdpSocket;
@@ -19,9 +19,14 @@ fn take(socket: &UdpSocket, n: usize) -> Vec<InputSample> {
     let mut buf = [0u8; MAX_DATAGRAM];
     (0..n)
         .map(|i| {
-            let len = socket
-                .recv(&mut buf)
-                .unwrap_or_else(|e| panic!("datagram {} of {n}: {e}", i + 1));
+            let len = loop {
+                match socket.recv(&mut buf) {
+                    Ok(len) => break len,
+                    // A signal to the test process (a child exiting) is not the end of the wait.
+                    Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                    Err(e) => panic!("datagram {} of {n}: {e}", i + 1),
+                }
+            };
             InputSample::decode(&buf[..len]).unwrap()
         })
         .collect()
@@ -227,4 +232,63 @@ fn feed_mouse_with_a_missing_device_names_it_and_the_way_to_look() {
     );
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("there are no event devices"));
+}
+
+#[test]
+fn feed_with_nothing_listening_says_the_destination_refused() {
+    let (_holder, to) = deaf_port();
+    let out = rhythm(
+        std::path::Path::new("."),
+        &[
+            "feed",
+            "synth",
+            "circle",
+            "--rate",
+            "200",
+            "--seconds",
+            "0.2",
+            "--to",
+            &to,
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains(&format!("{to} refused datagrams")) && stderr.contains("ICMP"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn ctl_takes_its_options_after_the_subcommand_and_refuses_modulations_out_of_range() {
+    let (_daemon, to) = deaf_port();
+    let out = rhythm(
+        std::path::Path::new("."),
+        &[
+            "ctl",
+            "status",
+            "--to",
+            &to,
+            "--set",
+            "daemon.control.timeout_ms=200",
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    // Parsed and sent: the failure is the missing daemon, not the command line (clap's code 2).
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(!stderr.contains("unexpected argument"), "{stderr}");
+    let out = rhythm(
+        std::path::Path::new("."),
+        &["ctl", "set", "r=100", "g=5", "omega=200", "--to", &to],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    for want in [
+        "r = 100 is outside 0 to 3",
+        "g = 5 is outside -1 to 1",
+        "omega = 200 is outside 0 to 37.6991 rad/s",
+        "nothing sent",
+    ] {
+        assert!(stderr.contains(want), "{want}: {stderr}");
+    }
 }

@@ -89,11 +89,12 @@ fn learn_writes_a_trace_and_a_primitive_that_replay_continues() {
 
 #[test]
 fn bad_input_exits_with_one_located_message_and_leaves_no_file() {
-    let cases: [(&str, &str); 6] = [
+    let cases: [(&str, &str); 7] = [
+        ("t,x\n0,1\n0,2\n", "demo.csv: every row has the time stamp"),
         ("t,x\n0,1\n0.1,abc\n", "demo.csv:3:2:"),
         ("t,x\n0,1\n0.1,nan\n", "demo.csv:3:2:"),
         ("t,x\n0,1\n0.1,1e999\n", "demo.csv:3:2:"),
-        ("t,x\n0,1\n0,2\n", "demo.csv:3:1:"),
+        ("t,x\n0,1\n-1,2\n", "demo.csv:3:1:"),
         ("t,x\n0,1\n", "demo.csv:"),
         ("t,x\n0,1\n0.1\n", "demo.csv:3:"),
     ];
@@ -306,4 +307,203 @@ fn recognize_ranks_the_same_shape_first_whatever_its_phase_baseline_and_speed() 
     let out = rhythm(dir.path(), &["recognize", "library/notes.json", "library"]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("notes.json"));
+}
+
+fn learn_in(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
+    let mut all = vec!["learn"];
+    all.extend_from_slice(args);
+    rhythm(dir, &all)
+}
+
+#[test]
+fn no_output_may_be_an_input_or_another_output_by_any_spelling() {
+    let dir = tempfile::tempdir().unwrap();
+    let recording = sine_csv(3.0, 100.0);
+    fs::write(dir.path().join("c.csv"), &recording).unwrap();
+    fs::create_dir(dir.path().join("sub")).unwrap();
+    let cases: [(&[&str], &str); 4] = [
+        (
+            &["c.csv", "--primitive", "p.json", "--trace", "c.csv"],
+            "--trace c.csv is the same file as the demonstration c.csv",
+        ),
+        (
+            &["c.csv", "--primitive", "sub/../c.csv", "--trace", "t.csv"],
+            "refusing to overwrite an input",
+        ),
+        (
+            &[
+                "./c.csv",
+                "--primitive",
+                "p.json",
+                "--trace",
+                "sub/../p.json",
+            ],
+            "two outputs cannot share a file",
+        ),
+        (
+            &[
+                "c.csv",
+                "--primitive",
+                "p.json",
+                "--trace",
+                "t.csv",
+                "--config",
+                "t.csv",
+            ],
+            "refusing to overwrite an input",
+        ),
+    ];
+    for (args, want) in cases {
+        let out = learn_in(dir.path(), args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            !out.status.success() && stderr.contains(want),
+            "{args:?}: {stderr}"
+        );
+        assert_eq!(
+            fs::read_to_string(dir.path().join("c.csv")).unwrap(),
+            recording
+        );
+        assert_eq!(files(dir.path()), ["c.csv", "sub"], "{args:?}");
+    }
+    let out = rhythm(
+        dir.path(),
+        &["replay", "c.csv", "--seconds", "1", "--trace", "./c.csv"],
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("refusing to overwrite an input"));
+    assert_eq!(
+        fs::read_to_string(dir.path().join("c.csv")).unwrap(),
+        recording
+    );
+}
+
+#[test]
+fn huge_values_never_give_a_primitive_that_replay_refuses() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut text = String::from("t,x\n");
+    for k in 0..500 {
+        let t = k as f64 * 0.01;
+        text.push_str(&format!(
+            "{t},{:e}\n",
+            1e300 * (std::f64::consts::TAU * t).sin()
+        ));
+    }
+    fs::write(dir.path().join("big.csv"), text).unwrap();
+    let out = learn_in(
+        dir.path(),
+        &["big.csv", "--primitive", "p.json", "--trace", "t.csv"],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    if out.status.success() {
+        // Whatever was written must load back.
+        let replay = rhythm(
+            dir.path(),
+            &["replay", "p.json", "--seconds", "1", "--trace", "r.csv"],
+        );
+        assert!(
+            replay.status.success(),
+            "{}",
+            String::from_utf8_lossy(&replay.stderr)
+        );
+    } else {
+        assert!(stderr.contains("p.json"), "{stderr}");
+        assert_eq!(files(dir.path()), ["big.csv"], "{stderr}");
+    }
+}
+
+#[test]
+fn a_huge_bad_value_is_quoted_in_a_few_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    let huge = "1".repeat(50_000_000) + "x";
+    fs::write(dir.path().join("d.csv"), format!("t,x\n0,1\n0.01,{huge}\n")).unwrap();
+    let out = learn_in(
+        dir.path(),
+        &["d.csv", "--primitive", "p.json", "--trace", "t.csv"],
+    );
+    assert!(!out.status.success());
+    assert!(
+        out.stderr.len() < 400,
+        "{} bytes on stderr",
+        out.stderr.len()
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("d.csv:3:2:"));
+}
+
+#[test]
+fn a_spreadsheet_export_with_a_byte_order_mark_and_bursty_stamps_learns() {
+    let dir = tempfile::tempdir().unwrap();
+    // A third of the rows repeat the previous row's time stamp, as a logger writing in bursts.
+    let mut text = String::from("\u{feff}t,x\r\n");
+    for k in 0..1500usize {
+        let stamp = if k % 3 == 1 { k - 1 } else { k } as f64 * 0.01;
+        let x = (std::f64::consts::TAU * k as f64 * 0.01).sin();
+        text.push_str(&format!("{stamp},{x}\r\n"));
+    }
+    fs::write(dir.path().join("export.csv"), text).unwrap();
+    let out = learn_in(
+        dir.path(),
+        &["export.csv", "--primitive", "p.json", "--trace", "t.csv"],
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("500 of 1500 rows repeated the previous time stamp"),
+        "{stdout}"
+    );
+    assert_eq!(files(dir.path()), ["export.csv", "p.json", "t.csv"]);
+}
+
+#[test]
+#[cfg(target_os = "linux")]
+fn an_unwritable_output_names_the_path_asked_for_and_leaves_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    fs::write(dir.path().join("demo.csv"), sine_csv(2.0, 100.0)).unwrap();
+    let out = learn_in(
+        dir.path(),
+        &[
+            "demo.csv",
+            "--primitive",
+            "/proc/p.json",
+            "--trace",
+            "t.csv",
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        stderr.contains("/proc/p.json") && !stderr.contains(".tmp"),
+        "{stderr}"
+    );
+    assert_eq!(files(dir.path()), ["demo.csv"], "{stderr}");
+}
+
+#[test]
+fn the_shipped_example_and_configuration_are_found_from_any_directory() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = learn_in(
+        dir.path(),
+        &[
+            "config/examples/figure8.csv",
+            "--primitive",
+            "p.json",
+            "--trace",
+            "t.csv",
+            "--config",
+            "config/rhythm.toml",
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    for file in ["config/examples/figure8.csv", "config/rhythm.toml"] {
+        assert!(
+            stderr.contains(&format!("{file} is not in"))
+                && stderr.contains("built into the binary"),
+            "{stderr}"
+        );
+    }
+    assert_eq!(files(dir.path()), ["p.json", "t.csv"]);
 }

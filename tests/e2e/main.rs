@@ -5,5 +5,6 @@ mod faults;
 mod feed_cli;
 mod learn_cli;
 mod plot_cli;
+mod readme;
 mod sim_cli;
 mod support;

@@ -184,18 +184,61 @@ fn a_daemon_recording_plots() {
 #[test]
 fn plot_refuses_other_formats_and_files_that_are_not_traces() {
     let dir = tempfile::tempdir().unwrap();
-    fs::write(dir.path().join("demo.csv"), "t,x\n0,1\n0.01,2\n").unwrap();
-    let out = rhythm(dir.path(), &["plot", "demo.csv", "--out", "x.jpg"]);
+    fs::write(
+        dir.path().join("half.csv"),
+        "t,omega,x_y\n0,1,2\n0.01,2,3\n",
+    )
+    .unwrap();
+    let out = rhythm(dir.path(), &["plot", "half.csv", "--out", "x.jpg"]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains(".svg or .png"));
-    let out = rhythm(dir.path(), &["plot", "demo.csv", "--out", "x.svg"]);
+    let out = rhythm(dir.path(), &["plot", "half.csv", "--out", "x.svg"]);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        err.contains("demo.csv") && err.contains("not a rhythm trace"),
+        err.contains("half.csv") && err.contains("not a rhythm trace"),
         "{err}"
     );
     assert!(!dir.path().join("x.svg").exists() && !dir.path().join("x.jpg").exists());
+}
+
+#[test]
+fn plot_draws_a_raw_demonstration_before_it_is_learned() {
+    let dir = tempfile::tempdir().unwrap();
+    let stdout = ok(&rhythm(
+        dir.path(),
+        &[
+            "plot",
+            &repo()
+                .join("config/examples/figure8.csv")
+                .display()
+                .to_string(),
+            "--out",
+            "demo.svg",
+        ],
+    ));
+    assert!(
+        stdout.contains("demonstration") && stdout.contains("2 DOF"),
+        "{stdout}"
+    );
+    let texts = svg_texts(&dir.path().join("demo.svg"), reported_size(&stdout));
+    assert!(texts.iter().any(|t| t == "x: demonstration"), "{texts:?}");
+    assert!(
+        texts.iter().any(|t| t.starts_with("x – y plane")),
+        "{texts:?}"
+    );
+}
+
+#[test]
+fn plot_refuses_to_draw_over_its_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("trace.png");
+    fs::write(&input, "t,x\n0,1\n0.01,2\n").unwrap();
+    let out = rhythm(dir.path(), &["plot", "trace.png", "--out", "./trace.png"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("refusing to overwrite an input"), "{err}");
+    assert_eq!(fs::read_to_string(&input).unwrap(), "t,x\n0,1\n0.01,2\n");
 }
 
 #[test]

@@ -1,5 +1,6 @@
 //! Shared helpers: running the built `rhythm` binary and inspecting what it left behind.
 
+use std::net::UdpSocket;
 use std::path::Path;
 use std::process::{Command, Output};
 
@@ -25,4 +26,16 @@ pub fn files(dir: &Path) -> Vec<String> {
 /// The repository root (for shipped configuration and examples).
 pub fn repo() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A loopback address where nothing takes a datagram from anyone else: a socket holds the port
+/// (so no other test can bind it) but is connected elsewhere, so the kernel answers every
+/// datagram from another sender with an ICMP "port unreachable". Keep the socket while the
+/// address is used.
+pub fn deaf_port() -> (UdpSocket, String) {
+    let holder = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let elsewhere = UdpSocket::bind("127.0.0.1:0").unwrap();
+    holder.connect(elsewhere.local_addr().unwrap()).unwrap();
+    let addr = holder.local_addr().unwrap().to_string();
+    (holder, addr)
 }

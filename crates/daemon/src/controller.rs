@@ -540,6 +540,9 @@ impl Controller {
         if self.mode != Mode::Replay {
             return Outcome::rejected("modulation applies in replay: switch to replay first");
         }
+        if crate::modulation::check(m).is_err() {
+            return Outcome::rejected(crate::modulation::REFUSED);
+        }
         let learner = &mut self.learner;
         let mut result = Ok(());
         if let Some(omega) = m.omega {

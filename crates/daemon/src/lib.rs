@@ -26,7 +26,8 @@
 //!   come back to it, and a loaded learner arrives boxed and the old one leaves the same way.
 //! * **The core** ([`controller`]) is pure and clock-injected: inputs with their arrival times in,
 //!   a tick's grid time in, targets out. Tests drive it tick by tick, with host pauses of any
-//!   length, without sockets or sleeps.
+//!   length, without sockets or sleeps. A modulation outside the ranges of [`modulation`] is
+//!   refused with them (`rhythm ctl` checks the same ranges before sending).
 //! * **The I/O side** ([`daemon`]) is a current-thread tokio runtime: the control socket
 //!   ([`control`]: allowlist, HMAC and replay guard, rate-limited refusal logs), SIGINT/SIGTERM,
 //!   atomic checkpoints, `save`/`load`/`recognize` against the store, and the status JSON. A
@@ -79,6 +80,7 @@ pub mod controller;
 pub mod daemon;
 pub mod input;
 pub mod mapping;
+pub mod modulation;
 pub mod record;
 pub mod rt;
 pub mod runtime;

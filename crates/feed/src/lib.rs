@@ -48,6 +48,7 @@ pub mod lines;
 pub mod outlet;
 pub mod pace;
 pub mod queue;
+pub mod record;
 pub mod replay;
 pub mod sample;
 pub mod sender;

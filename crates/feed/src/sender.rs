@@ -4,6 +4,7 @@
 use crate::clock::{Clock, SystemClock};
 use crate::limit::{LimitError, RateLimiter};
 use crate::queue::{self, Consumer, Overflow, Producer};
+use crate::record::CsvRecorder;
 use crate::sink::{SinkError, UdpSink};
 use crate::stats::{Counters, Stats};
 use std::net::SocketAddr;
@@ -69,11 +70,28 @@ pub fn run_sender<C: Clock>(
     sink: &mut UdpSink,
     counters: &Counters,
 ) {
+    run_sender_recording(queue, limiter, clock, sink, counters, None);
+}
+
+/// [`run_sender`], and every sample sent also goes to `record`.
+pub fn run_sender_recording<C: Clock>(
+    queue: &Consumer,
+    limiter: &mut RateLimiter,
+    clock: &C,
+    sink: &mut UdpSink,
+    counters: &Counters,
+    mut record: Option<&mut CsvRecorder>,
+) {
     while let Some(sample) = queue.pop() {
         let at = limiter.reserve(clock.now());
         clock.sleep_until(at);
         match sink.send(&sample) {
-            Ok(()) => counters.sent(),
+            Ok(()) => {
+                counters.sent();
+                if let Some(r) = record.as_deref_mut() {
+                    r.record(&sample);
+                }
+            }
             Err(e) if e.refused() => counters.refused(),
             Err(e) => counters.send_error(e.to_string()),
         }
@@ -89,13 +107,23 @@ pub fn run_sender<C: Clock>(
 pub struct Feeder {
     counters: Arc<Counters>,
     target: SocketAddr,
-    thread: JoinHandle<()>,
+    thread: JoinHandle<Option<CsvRecorder>>,
 }
 
 impl Feeder {
     /// Opens the socket and starts the sender thread; the source pushes into the returned
     /// [`Producer`]. The sender stops once the producer is dropped and the queue is empty.
     pub fn start(config: &SendConfig) -> Result<(Producer, Feeder), StartError> {
+        Self::start_recording(config, None)
+    }
+
+    /// [`Feeder::start`], and every sample sent also goes to `record`, handed back by
+    /// [`Feeder::finish_recording`].
+    pub fn start_recording(
+        config: &SendConfig,
+        record: Option<CsvRecorder>,
+    ) -> Result<(Producer, Feeder), StartError> {
+        let mut record = record;
         let mut limiter = RateLimiter::new(config.max_rate, config.burst)?;
         let mut sink = UdpSink::new(config.target)?;
         let counters = Arc::new(Counters::new());
@@ -104,13 +132,15 @@ impl Feeder {
         let thread = std::thread::Builder::new()
             .name("feed-sender".into())
             .spawn(move || {
-                run_sender(
+                run_sender_recording(
                     &consumer,
                     &mut limiter,
                     &SystemClock::new(),
                     &mut sink,
                     &thread_counters,
+                    record.as_mut(),
                 );
+                record
             })
             .map_err(StartError::Thread)?;
         Ok((
@@ -141,8 +171,14 @@ impl Feeder {
     /// Waits until everything queued is sent (the producer must be dropped first), then returns
     /// the final counts.
     pub fn finish(self) -> Stats {
+        self.finish_recording().0
+    }
+
+    /// [`Feeder::finish`], and the recorder given to [`Feeder::start_recording`] (`None` without
+    /// one, or if the sender panicked).
+    pub fn finish_recording(self) -> (Stats, Option<CsvRecorder>) {
         // A panic in the sender leaves the counters as they were; report those.
-        let _ = self.thread.join();
-        self.counters.snapshot()
+        let record = self.thread.join().ok().flatten();
+        (self.counters.snapshot(), record)
     }
 }

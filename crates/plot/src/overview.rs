@@ -2,7 +2,8 @@
 //! the learned output; Ω of every clock with the spans it was not locked; Φ; the kernel
 //! activations Ψ_i(Φ) over the last seconds; the squared error; and each pair of DOF (x, y), (z,
 //! w) ... as an x–y curve of the last seconds, as the paper's Figs. 15 and 20 (an odd last DOF
-//! appears in its own time panel only).
+//! appears in its own time panel only). A demonstration, before anything was learned, gets its
+//! DOF over time and its x–y planes only.
 
 use crate::figure::{Color, Figure, Line, Panel, Series};
 use crate::trace::{Trace, TraceKind, spans};
@@ -34,6 +35,7 @@ fn unit(kind: TraceKind) -> &'static str {
         TraceKind::Learn => "learning trace",
         TraceKind::Replay => "replay trace",
         TraceKind::Recording => "daemon recording",
+        TraceKind::Demonstration => "demonstration",
     }
 }
 
@@ -43,19 +45,63 @@ fn first_at(t: &[f64], t_from: f64) -> usize {
     t.partition_point(|&x| x < t_from - eps)
 }
 
-/// The overview of `trace`.
-pub fn figure(trace: &Trace, options: &Options) -> Figure {
+fn title(trace: &Trace) -> Figure {
     let name = trace
         .source
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let mut fig = Figure::new(format!(
+    Figure::new(format!(
         "{name}: {}, {} DOF, {:.1} s",
         unit(trace.kind),
         trace.dofs.len(),
         trace.duration()
-    ));
+    ))
+}
+
+/// The picture of a demonstration: each DOF over time, and each pair as an x–y curve of the
+/// last seconds.
+fn demonstration(trace: &Trace, options: &Options) -> Figure {
+    let mut fig = title(trace);
+    let t = &trace.t;
+    let demo = |d: &crate::trace::DofTrace| d.demo.clone().unwrap_or_default();
+    for (d, dof) in trace.dofs.iter().enumerate() {
+        fig = fig.panel(
+            Panel::new(format!("{}: demonstration", dof.name))
+                .x_label("t [s]")
+                .y_label(dof.name.clone())
+                .series(
+                    Series::line(dof.name.clone(), Series::zip(t, &demo(dof))).color(Color::nth(d)),
+                ),
+        );
+    }
+    let end = t.last().copied().unwrap_or(0.0);
+    let from = first_at(t, end - options.tail.max(0.0));
+    for pair in trace.dofs.chunks_exact(2) {
+        let (a, b) = (&pair[0], &pair[1]);
+        fig = fig.panel(
+            Panel::new(format!(
+                "{} – {} plane, last {:.1} s",
+                a.name, b.name, options.tail
+            ))
+            .x_label(a.name.clone())
+            .y_label(b.name.clone())
+            .equal_aspect()
+            .series(Series::demo(
+                "demonstration",
+                zip_from(&demo(a), &demo(b), from),
+            )),
+        );
+    }
+    fig
+}
+
+/// The overview of `trace`.
+pub fn figure(trace: &Trace, options: &Options) -> Figure {
+    if trace.kind == TraceKind::Demonstration {
+        return demonstration(trace, options);
+    }
+    let mut fig = title(trace);
     let t = &trace.t;
     let mode_bands = |mut panel: Panel| {
         let mut labelled: Vec<&str> = Vec::new();
@@ -270,6 +316,39 @@ mod tests {
         assert_eq!(k[0].points.len(), 201);
         let total: f64 = k.iter().map(|s| s.points[0].1).sum();
         assert!(total > 0.5, "some kernel is active at every phase");
+    }
+
+    #[test]
+    fn a_demonstration_shows_each_dof_and_each_pair() {
+        let mut text = "t,x,y\n".to_string();
+        for k in 0..300 {
+            let t = k as f64 * 0.01;
+            let a = std::f64::consts::TAU * t;
+            text.push_str(&format!("{t},{},{}\n", a.sin(), (2.0 * a).sin()));
+        }
+        let trace = Trace::from_csv(&text, Path::new("demo.csv")).unwrap();
+        assert_eq!(trace.kind, TraceKind::Demonstration);
+        assert!(trace.clocks.is_empty());
+        let f = figure(&trace, &Options::default());
+        let titles: Vec<&str> = f.panels.iter().map(|p| p.title.as_str()).collect();
+        assert_eq!(
+            titles,
+            [
+                "x: demonstration",
+                "y: demonstration",
+                "x – y plane, last 2.0 s"
+            ]
+        );
+        let Content::Curves(c) = &f.panels[1].content else {
+            panic!()
+        };
+        // The samples themselves, at their times.
+        assert_eq!(c[0].points.len(), 300);
+        assert!((c[0].points[25].1 - (std::f64::consts::TAU * 0.5).sin()).abs() < 1e-12);
+        let Content::Curves(xy) = &f.panels[2].content else {
+            panic!()
+        };
+        assert_eq!(xy[0].points.len(), 201);
     }
 
     #[test]

@@ -4,6 +4,9 @@
 //! * `rhythm learn`: `t,omega,phase,locked,<dof>_demo,<dof>_y,...`, and with several clocks
 //!   `<dof>_omega,<dof>_phase` per DOF.
 //! * `rhythm replay`: `t,omega,phase,<dof>_y,...`.
+//! * A demonstration (the input of `rhythm learn`, `rhythm feed synth --csv`): `t,<dof>,...`
+//!   without `omega` and `phase`; it has no clock and no learned output, only the demonstration
+//!   of each DOF (repeated time stamps spread as `rhythm learn` spreads them).
 //! * A recording (`rhythm daemon --record FILE.mcap`): JSON messages, one per tick on each topic;
 //!   `/rhythm/learner` gives `mode`, `omega`, `phase`, `locked` per clock and `y`, `measured` per
 //!   DOF, `/rhythm/input` gives `demo` per DOF and its `presence` (a demonstration only while
@@ -27,6 +30,8 @@ pub enum TraceKind {
     Replay,
     /// A daemon recording.
     Recording,
+    /// A demonstration CSV, before anything was learned: no clocks, no learned output.
+    Demonstration,
 }
 
 /// One clock's (Ω, Φ) per tick, and its lock state where known.
@@ -40,14 +45,14 @@ pub struct ClockTrace {
     pub locked: Option<Vec<bool>>,
 }
 
-/// One DOF per tick.
+/// One DOF per tick (for a [`TraceKind::Demonstration`], per sample).
 #[derive(Debug, Clone, PartialEq)]
 pub struct DofTrace {
     /// Its name.
     pub name: String,
     /// The clock that drives it.
     pub clock: usize,
-    /// The learned output y.
+    /// The learned output y; empty for a demonstration.
     pub y: Vec<f64>,
     /// The demonstration, NaN where there was none.
     pub demo: Option<Vec<f64>>,
@@ -75,7 +80,7 @@ pub struct Trace {
     pub kind: TraceKind,
     /// Tick times, s.
     pub t: Vec<f64>,
-    /// The clocks.
+    /// The clocks; none for a demonstration.
     pub clocks: Vec<ClockTrace>,
     /// The DOF.
     pub dofs: Vec<DofTrace>,
@@ -124,11 +129,37 @@ impl Trace {
                 .get(name)
                 .map(|&i| table.rows.iter().map(|r| r[i]).collect())
         };
-        let (Some(omega), Some(phase)) = (column("omega"), column("phase")) else {
-            return Err(not(
-                "expected the columns `t,omega,phase,...` of `rhythm learn` or `rhythm replay`"
-                    .into(),
-            ));
+        let (omega, phase) = match (column("omega"), column("phase")) {
+            (Some(omega), Some(phase)) => (omega, phase),
+            (None, None) => {
+                let dofs = table
+                    .names
+                    .iter()
+                    .enumerate()
+                    .map(|(i, name)| DofTrace {
+                        name: name.clone(),
+                        clock: 0,
+                        y: Vec::new(),
+                        demo: Some(table.rows.iter().map(|r| r[i]).collect()),
+                        measured: None,
+                    })
+                    .collect();
+                return Ok(Trace {
+                    source: path.to_path_buf(),
+                    kind: TraceKind::Demonstration,
+                    t: table.t,
+                    clocks: Vec::new(),
+                    dofs,
+                    modes: Vec::new(),
+                });
+            }
+            _ => {
+                return Err(not(
+                    "expected both `omega` and `phase` (a trace of `rhythm learn` or \
+                     `rhythm replay`), or neither (a demonstration)"
+                        .into(),
+                ));
+            }
         };
         let names: Vec<&str> = table
             .names
@@ -404,10 +435,19 @@ mod tests {
     }
 
     #[test]
-    fn a_demonstration_is_not_a_trace() {
-        let err = Trace::from_csv("t,x,y\n0,1,2\n1,2,3\n", Path::new("demo.csv")).unwrap_err();
+    fn a_demonstration_is_read_as_its_samples() {
+        let tr = Trace::from_csv(
+            "\u{feff}t,x,y\n0,1,2\n1,2,3\n1,4,5\n",
+            Path::new("demo.csv"),
+        )
+        .unwrap();
+        assert_eq!(tr.kind, TraceKind::Demonstration);
+        assert!(tr.clocks.is_empty());
+        assert_eq!(tr.t, [0.0, 1.0, 2.0]);
+        assert_eq!(tr.dofs[1].demo.as_deref(), Some(&[2.0, 3.0, 5.0][..]));
+        let err = Trace::from_csv("t,omega,x\n0,1,2\n1,2,3\n", Path::new("t.csv")).unwrap_err();
         assert!(matches!(err, PlotError::NotATrace { .. }), "{err}");
-        assert!(err.to_string().contains("demo.csv"), "{err}");
+        assert!(err.to_string().contains("t.csv"), "{err}");
         let err = Trace::from_csv("t,omega,phase\n0,1,2\n1,2,3\n", Path::new("t.csv")).unwrap_err();
         assert!(err.to_string().contains("_y"), "{err}");
         let err = Trace::from_csv("t,omega,phase,x_y\n0,1,2,a\n1,2,3,4\n", Path::new("t.csv"))

@@ -250,11 +250,11 @@ fn a_recording_reads_with_its_modes_and_gaps_and_draws() {
 #[test]
 fn wrong_inputs_and_outputs_are_refused_with_their_file() {
     let dir = tempfile::tempdir().unwrap();
-    let demo = dir.path().join("demo.csv");
-    std::fs::write(&demo, "t,x\n0,1\n0.01,2\n").unwrap();
-    let err = Trace::read(&demo).unwrap_err();
+    let half = dir.path().join("half.csv");
+    std::fs::write(&half, "t,omega,x_y\n0,1,2\n0.01,2,3\n").unwrap();
+    let err = Trace::read(&half).unwrap_err();
     assert!(
-        matches!(err, PlotError::NotATrace { .. }) && err.to_string().contains("demo.csv"),
+        matches!(err, PlotError::NotATrace { .. }) && err.to_string().contains("half.csv"),
         "{err}"
     );
     let junk = dir.path().join("junk.mcap");

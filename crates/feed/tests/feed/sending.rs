@@ -4,7 +4,8 @@ use crate::support::Receiver;
 use rhythm_feed::clock::{Clock, ManualClock};
 use rhythm_feed::limit::RateLimiter;
 use rhythm_feed::queue::{self, Overflow};
-use rhythm_feed::sender::run_sender;
+use rhythm_feed::record::CsvRecorder;
+use rhythm_feed::sender::{Feeder, run_sender};
 use rhythm_feed::sink::UdpSink;
 use rhythm_feed::stats::Counters;
 use rhythm_wire::InputSample;
@@ -99,13 +100,43 @@ fn a_send_error_is_counted_and_the_stream_goes_on() {
 }
 
 #[test]
+fn what_is_sent_is_recorded_as_a_demonstration() {
+    let rx = Receiver::new();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("rec.csv");
+    let recorder = CsvRecorder::create(&path, &["x", "y"]).unwrap();
+    let (producer, feeder) =
+        Feeder::start_recording(&rx.config(Overflow::Block), Some(recorder)).unwrap();
+    for seq in 1..=20 {
+        producer.push(sample(seq)).unwrap();
+    }
+    drop(producer);
+    let (stats, recorder) = feeder.finish_recording();
+    assert_eq!(stats.sent, 20);
+    let sent = rx.take(20);
+    assert_eq!(recorder.unwrap().commit().unwrap().rows, 20);
+    let demo = rhythm_io::Demo::read(&path).unwrap();
+    for (k, s) in sent.iter().enumerate() {
+        let t = (s.time_ns - sent[0].time_ns) as f64 / 1e9;
+        assert!((demo.t[k] - t).abs() < 1e-12);
+        assert_eq!(demo.rows[k], s.channels());
+    }
+}
+
+/// A loopback port where nothing takes a datagram from us: a socket holds it (so nothing else
+/// can bind it) but is connected elsewhere, so the kernel answers with an ICMP "port
+/// unreachable".
+fn deaf_port() -> (std::net::UdpSocket, std::net::SocketAddr) {
+    let holder = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let elsewhere = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    holder.connect(elsewhere.local_addr().unwrap()).unwrap();
+    let addr = holder.local_addr().unwrap();
+    (holder, addr)
+}
+
+#[test]
 fn sends_to_a_port_where_nothing_listens_are_counted_as_refused() {
-    // A port that was just free: nothing listens there, and loopback answers each datagram with
-    // an ICMP "port unreachable".
-    let dead = std::net::UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap();
+    let (_holder, dead) = deaf_port();
     let counters = Arc::new(Counters::new());
     let (producer, consumer) = queue::bounded(16, Overflow::Block, counters.clone());
     for seq in 1..=10 {

@@ -74,22 +74,31 @@ fn spawn_logged(dir: &Path, args: &[&str]) -> (Proc, Receiver<String>) {
     (Proc(child), rx)
 }
 
-/// The first log line containing `marker`, waiting at most 20 s; no line may carry colour
-/// codes (stderr is a pipe).
-fn logged_line(log: &Receiver<String>, marker: &str) -> String {
+/// The first log line containing `marker`, waiting at most 20 s; `None` if the process ended
+/// first. No line may carry colour codes (stderr is a pipe).
+fn try_logged_line(log: &Receiver<String>, marker: &str) -> Option<String> {
     let deadline = Instant::now() + Duration::from_secs(20);
     loop {
-        let line = log
-            .recv_deadline(deadline)
-            .unwrap_or_else(|_| panic!("no log line with `{marker}` within 20 s"));
+        let line = match log.recv_deadline(deadline) {
+            Ok(line) => line,
+            Err(crossbeam_channel::RecvTimeoutError::Disconnected) => return None,
+            Err(crossbeam_channel::RecvTimeoutError::Timeout) => {
+                panic!("no log line with `{marker}` within 20 s")
+            }
+        };
         assert!(
             !line.contains('\x1b'),
             "colour codes in a log that is not a terminal: {line:?}"
         );
         if line.contains(marker) {
-            return line;
+            return Some(line);
         }
     }
+}
+
+/// The first log line containing `marker`.
+fn logged_line(log: &Receiver<String>, marker: &str) -> String {
+    try_logged_line(log, marker).unwrap_or_else(|| panic!("the process ended before `{marker}`"))
 }
 
 /// The value of `key=VALUE` in a log line.
@@ -118,13 +127,38 @@ fn start_daemon(dir: &Path, args: &[&str]) -> Running {
     }
 }
 
-/// The simulated arm bound to port 0, with the address it listens on from its log.
-fn start_sim(dir: &Path, args: &[&str]) -> (Proc, String) {
-    let mut all = vec!["sim", "--listen", "127.0.0.1:0"];
-    all.extend_from_slice(args);
-    let (proc, log) = spawn_logged(dir, &all);
-    let line = logged_line(&log, "joint server running");
-    (proc, field(&line, "listen"))
+/// The daemon and the simulated arm, connected: each needs the other's address at start (the
+/// daemon sends no target before a joint state, so the sim must know where to send states). The
+/// daemon binds port 0 everywhere; the sim's listening port is picked free and, should another
+/// process take it before the sim binds it, picked again.
+fn start_daemon_and_sim(
+    dir: &Path,
+    daemon_args: &[&str],
+    sim_args: &[&str],
+) -> (Running, Proc, String) {
+    for _ in 0..5 {
+        let listen = UdpSocket::bind("127.0.0.1:0")
+            .unwrap()
+            .local_addr()
+            .unwrap()
+            .to_string();
+        write_config(dir, &listen, "");
+        let (proc, log) = spawn_logged(dir, daemon_args);
+        let line = logged_line(&log, "daemon running");
+        let daemon = Running {
+            proc,
+            input: field(&line, "input"),
+            control: field(&line, "control"),
+        };
+        let joint_state = field(&line, "joint_state");
+        let mut all = vec!["sim", "--listen", &listen, "--state-to", &joint_state];
+        all.extend_from_slice(sim_args);
+        let (sim, sim_log) = spawn_logged(dir, &all);
+        if try_logged_line(&sim_log, "joint server running").is_some() {
+            return (daemon, sim, listen);
+        }
+    }
+    panic!("the simulated arm could not bind a free port in five tries");
 }
 
 /// The daemon's configuration (every port 0, the robot at `robot`), written to
@@ -195,16 +229,18 @@ fn all_locked(s: &Value) -> bool {
 fn learn_then_replay_through_the_simulated_arm_with_hot_switches() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    // The sim answers the sender of the latest target: the daemon's joint-state socket.
-    let (sim, listen) = start_sim(d, &["--report", "sim.json"]);
-    write_config(d, &listen, "");
-    let Running {
-        proc: daemon,
-        input: to,
-        control,
-    } = start_daemon(
+    let (
+        Running {
+            proc: daemon,
+            input: to,
+            control,
+        },
+        sim,
+        listen,
+    ) = start_daemon_and_sim(
         d,
         &["daemon", "--config", "rhythm.toml", "--record", "run.mcap"],
+        &["--report", "sim.json"],
     );
     let c = control.as_str();
     let _feed = spawn(
@@ -347,12 +383,13 @@ fn kill_9_then_resume_continues_replay_from_the_checkpoint() {
     let learned = wait_for(d, c, Duration::from_secs(40), |s| {
         all_locked(s) && s["checkpoints"].as_u64().unwrap_or(0) >= 3
     });
-    drop(feed);
-    // Let one more checkpoint land, then kill the daemon without a chance to clean up.
+    // Let one more checkpoint land (one per second of learning), then kill the daemon without a
+    // chance to clean up.
     let landed = learned["checkpoints"].as_u64().unwrap();
     wait_for(d, c, Duration::from_secs(10), |s| {
         s["checkpoints"].as_u64().unwrap_or(0) > landed
     });
+    drop(feed);
     daemon.0.kill().unwrap();
     daemon.0.wait().unwrap();
     let checkpoint: Value =

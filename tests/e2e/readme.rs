@@ -3,14 +3,19 @@
 
 use crate::support::{repo, rhythm};
 
-/// `line` with every number replaced by `#` and runs of spaces by one.
+/// `line` with every number replaced by `#` and runs of spaces by one (and the loop's
+/// scheduling, which depends on the machine's permissions, as one word).
 fn shape(line: &str) -> String {
+    let line = line.replace("normal scheduling", "SCHED_FIFO");
     let mut out = String::new();
     let mut chars = line.trim().chars().peekable();
     while let Some(c) = chars.next() {
         let signed = (c == '-' || c == '+') && chars.peek().is_some_and(char::is_ascii_digit);
         if c.is_ascii_digit() || signed {
-            while chars.peek().is_some_and(|d| d.is_ascii_digit() || *d == '.') {
+            while chars
+                .peek()
+                .is_some_and(|d| d.is_ascii_digit() || *d == '.')
+            {
                 chars.next();
             }
             out.push('#');
@@ -42,9 +47,13 @@ fn readme_sample() -> Vec<String> {
 #[test]
 fn the_readme_sample_has_the_shape_of_a_real_run() {
     let dir = tempfile::tempdir().unwrap();
-    let out = rhythm(dir.path(), &["demo", "--phase", "3"]);
+    let out = rhythm(dir.path(), &["demo"]);
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let run: Vec<String> = stdout
         .lines()
         .skip_while(|l| !l.starts_with("learning:"))
@@ -53,7 +62,12 @@ fn the_readme_sample_has_the_shape_of_a_real_run() {
         .collect();
     let sample = readme_sample();
     for (k, (want, got)) in sample.iter().zip(&run).enumerate() {
-        assert_eq!(want, got, "README sample line {} differs from the run:\n{stdout}", k + 1);
+        assert_eq!(
+            want,
+            got,
+            "README sample line {} differs from the run:\n{stdout}",
+            k + 1
+        );
     }
     assert_eq!(sample.len(), run.len(), "line count:\n{stdout}");
 }

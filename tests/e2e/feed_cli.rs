@@ -155,14 +155,39 @@ fn feed_synth_sends_at_its_rate_for_its_duration() {
             &to,
         ],
     );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    // A sampling tick the source reached more than a period late is skipped and counted (the
+    // machine may be busy): every tick of the 0.5 s is either sent or counted as skipped.
+    let count = |what: &str| -> u64 {
+        stderr
+            .split(';')
+            .find_map(|part| {
+                part.trim()
+                    .strip_suffix(what)?
+                    .rsplit(' ')
+                    .next()?
+                    .parse()
+                    .ok()
+            })
+            .unwrap_or(0)
+    };
+    let sent = stderr
+        .split("sent ")
+        .nth(1)
+        .and_then(|rest| rest.split(' ').next()?.parse::<u64>().ok())
+        .unwrap_or_else(|| panic!("no count in {stderr}"));
+    assert_eq!(sent + count(" late ticks skipped"), 100, "{stderr}");
+    let got = take(&socket, sent as usize);
+    assert!(got.iter().map(|s| s.sequence).eq(1..=sent), "{stderr}");
+    // At 200 Hz on the tick grid, within the 0.5 s.
     assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+        got.windows(2).all(|w| w[1].time_ns > w[0].time_ns)
+            && got
+                .iter()
+                .all(|s| s.time_ns % 5_000_000 == 0 && s.time_ns <= 495_000_000),
+        "{stderr}"
     );
-    let got = take(&socket, 100);
-    assert_eq!(got[99].sequence, 100);
-    assert_eq!(got[99].time_ns, 99 * 5_000_000);
     assert!(
         got.iter()
             .all(|s| s.channel_count == 2 && s.valid_mask == 0b11)

@@ -507,3 +507,34 @@ fn the_shipped_example_and_configuration_are_found_from_any_directory() {
     }
     assert_eq!(files(dir.path()), ["p.json", "t.csv"]);
 }
+
+#[test]
+fn daemon_demo_and_soak_refuse_to_write_over_their_configuration() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    fs::create_dir(d.join("run")).unwrap();
+    // An empty configuration is the defaults; each command would write where it was read from.
+    for (config, args) in [
+        ("c.toml", vec!["daemon", "--record", "./c.toml"]),
+        ("run/report.json", vec!["demo", "--out", "run"]),
+        (
+            "run/rhythm.toml",
+            vec!["soak", "--duration", "10s", "--out", "run"],
+        ),
+    ] {
+        fs::write(d.join(config), "").unwrap();
+        let mut all = args.clone();
+        all.extend_from_slice(&["--config", config]);
+        let out = rhythm(d, &all);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{all:?} ran");
+        assert!(
+            stderr.contains("refusing to overwrite an input"),
+            "{all:?}: {stderr}"
+        );
+        assert_eq!(fs::read_to_string(d.join(config)).unwrap(), "", "{all:?}");
+        fs::remove_file(d.join(config)).unwrap();
+    }
+    assert_eq!(files(d), ["run"]);
+    assert!(files(&d.join("run")).is_empty());
+}

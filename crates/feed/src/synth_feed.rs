@@ -33,7 +33,12 @@ pub fn run_synth<C: Clock>(
     let mut values = [0.0; MAX_CHANNELS];
     while !out.stopped() && end.is_none_or(|n| ticker.next_k() < n) {
         let tick = ticker.wait(clock);
-        if end.is_some_and(|n| tick.k >= n) {
+        if let Some(n) = end
+            && tick.k >= n
+        {
+            // The ticks skipped up to the end count as skipped; the one due now is past it.
+            out.counters()
+                .skipped_ticks(n.saturating_sub(tick.k - tick.skipped));
             break;
         }
         out.counters().skipped_ticks(tick.skipped);

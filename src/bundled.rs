@@ -56,6 +56,16 @@ pub fn read(path: &Path) -> io::Result<String> {
     }
 }
 
+/// Reads a demonstration CSV (a shipped example from the copy built in, outside the repository).
+pub fn read_demo(path: &Path) -> anyhow::Result<rhythm_io::Demo> {
+    use anyhow::Context as _;
+    if path.exists() {
+        return Ok(rhythm_io::Demo::read(path)?);
+    }
+    let text = read(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    Ok(rhythm_io::Demo::parse(&text, path)?)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -344,7 +344,7 @@ fn prepare(source: Source, send: &SendArgs) -> Result<(Job, Overflow, String)> {
             (job, Overflow::Block, "stdin".into())
         }
         Source::Csv(a) => {
-            let demo = super::learn::read_demo(&a.file)?;
+            let demo = crate::bundled::read_demo(&a.file)?;
             let replay = Replay::new(demo, a.speed, a.looping)
                 .with_context(|| format!("{}", a.file.display()))?;
             if replay.row_rate() > send.max_rate {

@@ -42,16 +42,6 @@ fn check_outputs(args: &LearnArgs) -> Result<()> {
     Ok(())
 }
 
-/// Reads the demonstration (a shipped example from the copy built in, outside the repository).
-pub fn read_demo(path: &std::path::Path) -> Result<Demo> {
-    if path.exists() {
-        return Ok(Demo::read(path)?);
-    }
-    let text =
-        crate::bundled::read(path).with_context(|| format!("{}: cannot read", path.display()))?;
-    Ok(Demo::parse(&text, path)?)
-}
-
 /// Says what was done to the demonstration's time stamps, if anything.
 fn input_notes(demo: &Demo) {
     if demo.repeated > 0 {
@@ -68,7 +58,7 @@ pub fn run(args: LearnArgs) -> Result<()> {
     check_outputs(&args)?;
     let config = args.config.load()?;
     let params = config.learner;
-    let demo = read_demo(&args.demo)?;
+    let demo = crate::bundled::read_demo(&args.demo)?;
     let mut learner = Learner::new(&params, demo.n_dof()).map_err(|e| anyhow!("{e}"))?;
     let names = &demo.names;
     let per_clock = learner.n_clocks() > 1;

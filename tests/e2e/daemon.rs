@@ -154,6 +154,9 @@ fn start_daemon_and_sim(
         let mut all = vec!["sim", "--listen", &listen, "--state-to", &joint_state];
         all.extend_from_slice(sim_args);
         let (sim, sim_log) = spawn_logged(dir, &all);
+        // Run outside the repository, it says it uses the robot model built into the binary.
+        let model = logged_line(&sim_log, "config/hoap2.toml is not in");
+        assert!(model.contains("built into the binary"), "{model}");
         if try_logged_line(&sim_log, "joint server running").is_some() {
             return (daemon, sim, listen);
         }
@@ -306,19 +309,26 @@ fn learn_then_replay_through_the_simulated_arm_with_hot_switches() {
     assert_eq!(last["targets"]["limit_clamps"], 0, "{last}");
 
     // Every target the daemon sent, from its recording: within the limits, and never more than
-    // the velocity limit allows in one tick from the one before — through every switch.
+    // the velocity limit allows from the one before over the time between them (one tick, or
+    // the gap after which the daemon restarts from the measured posture) — through every
+    // switch. The joint server judges them the same way.
     let ticks = wait_recording(&d.join("run.mcap"));
     let model = RobotModel::hoap2();
-    let targets: Vec<&Vec<f64>> = ticks.iter().filter_map(|t| t.targets.as_ref()).collect();
+    let targets: Vec<(u64, &Vec<f64>)> = ticks
+        .iter()
+        .filter_map(|t| Some((t.time_ns, t.targets.as_ref()?)))
+        .collect();
     assert!(targets.len() > 1000, "{} targets", targets.len());
     for pair in targets.windows(2) {
+        let ((t0, q0), (t1, q1)) = (pair[0], pair[1]);
+        let dt = (t1.saturating_sub(t0) as f64 * 1e-9).max(0.01);
         for (i, joint) in model.joints().iter().enumerate() {
             let l = &joint.limits;
-            assert!(l.contains(pair[1][i]), "joint {i} beyond its limits");
-            let step = (pair[1][i] - pair[0][i]).abs();
+            assert!(l.contains(q1[i]), "joint {i} beyond its limits");
+            let step = (q1[i] - q0[i]).abs();
             assert!(
-                step <= l.velocity_max * 0.01 * (1.0 + 1e-9),
-                "joint {i} jumped {step} rad"
+                step <= l.velocity_max * dt * (1.0 + 1e-9),
+                "joint {i} jumped {step} rad in {dt} s"
             );
         }
     }

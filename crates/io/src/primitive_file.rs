@@ -64,10 +64,14 @@ pub fn load(path: impl AsRef<Path>) -> Result<Primitive, PrimitiveFileError> {
 /// The JSON of `p` if [`load`] would accept it (the same parsing and validation), else why not.
 fn checked_json(path: &Path, p: &Primitive) -> Result<String, PrimitiveFileError> {
     let json = p.to_json();
-    Primitive::from_json(&json).map_err(|e| PrimitiveFileError {
-        path: path.to_path_buf(),
-        kind: PrimitiveFileErrorKind::Unsaved(e),
-    })?;
+    // The loader's checks: its validation by name first (the clearest message), then the parse
+    // of exactly the text that would be written.
+    p.validate()
+        .and_then(|()| Primitive::from_json(&json).map(drop))
+        .map_err(|e| PrimitiveFileError {
+            path: path.to_path_buf(),
+            kind: PrimitiveFileErrorKind::Unsaved(e),
+        })?;
     Ok(json)
 }
 

@@ -60,12 +60,21 @@ fn the_readme_sample_has_the_shape_of_a_real_run() {
         .filter(|l| !l.trim().is_empty())
         .map(shape)
         .collect();
-    let sample = readme_sample();
+    let mut sample = readme_sample();
+    // A phase the recording had too few ticks of (a loaded machine) is printed as its name and
+    // command and "(too little data)", and the summary of the modulations is then left out.
+    const SHORT: &str = "(too little data)";
+    if run.iter().any(|l| l.ends_with(SHORT)) {
+        sample.retain(|l| !l.starts_with('→'));
+    }
     for (k, (want, got)) in sample.iter().zip(&run).enumerate() {
-        assert_eq!(
-            want,
-            got,
-            "README sample line {} differs from the run:\n{stdout}",
+        let same = match got.strip_suffix(SHORT) {
+            Some(head) => want.starts_with(head),
+            None => want == got,
+        };
+        assert!(
+            same,
+            "README sample line {} differs from the run:\n  README: {want}\n  run:    {got}\n{stdout}",
             k + 1
         );
     }

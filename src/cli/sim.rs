@@ -115,6 +115,18 @@ pub fn run(args: SimArgs) -> Result<()> {
                 .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
         )
         .try_init();
+    if let Some(report) = &args.report {
+        let mut inputs = Vec::new();
+        for (role, given) in [
+            ("--config", &args.config),
+            ("--sim-config", &args.sim_config),
+        ] {
+            if let Some(p) = given {
+                inputs.push((role, p.as_path()));
+            }
+        }
+        rhythm_io::distinct(&inputs, &[("--report", report.as_path())])?;
+    }
     let (model, config) = load(&args)?;
     let stop = rhythm_sim::sys::stop_on_signals().context("cannot install signal handlers")?;
     let runtime = Runtime::bind(&model, &config)?;
@@ -124,8 +136,8 @@ pub fn run(args: SimArgs) -> Result<()> {
         .map_err(|_| anyhow!("the simulator thread panicked"))??;
     let json = serde_json::to_string_pretty(&report)?;
     if let Some(path) = &args.report {
-        std::fs::write(path, format!("{json}\n"))
-            .with_context(|| format!("{}: cannot write the report", path.display()))?;
+        rhythm_io::AtomicFile::write(path, format!("{json}\n").as_bytes())
+            .context("cannot write the report")?;
     }
     let mut out = std::io::stdout().lock();
     writeln!(out, "{json}")?;

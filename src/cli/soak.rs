@@ -135,7 +135,7 @@ pub fn run(args: SoakArgs) -> Result<()> {
             .with_context(|| format!("{}: cannot create", dir.display()))?;
     }
     rhythm_io::AtomicFile::write(&path, format!("{json}\n").as_bytes())
-        .with_context(|| format!("{}: cannot write the report", path.display()))?;
+        .context("cannot write the report")?;
     writeln!(std::io::stdout().lock(), "{json}")?;
     eprintln!("soak: bounds ({}):", path.display());
     for line in report.bound_lines() {

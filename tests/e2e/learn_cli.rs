@@ -509,13 +509,14 @@ fn the_shipped_example_and_configuration_are_found_from_any_directory() {
 }
 
 #[test]
-fn daemon_demo_and_soak_refuse_to_write_over_their_configuration() {
+fn daemon_sim_demo_and_soak_refuse_to_write_over_their_configuration() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     fs::create_dir(d.join("run")).unwrap();
     // An empty configuration is the defaults; each command would write where it was read from.
     for (config, args) in [
         ("c.toml", vec!["daemon", "--record", "./c.toml"]),
+        ("model.toml", vec!["sim", "--report", "run/../model.toml"]),
         ("run/report.json", vec!["demo", "--out", "run"]),
         (
             "run/rhythm.toml",

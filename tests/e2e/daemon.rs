@@ -1,26 +1,20 @@
 //! `rhythm daemon`, `rhythm ctl`, `rhythm sim` and `rhythm feed` as separate processes over
 //! loopback UDP: learn → replay of a 2-DOF demonstration through the simulated arm, hot switches
 //! at random ticks, kill -9 and `--resume`, control refused without the key, a port in use.
+//!
+//! Every process binds port 0 and the test reads the address it got from its log, so parallel
+//! tests never race for a port.
 
-use crate::support::{repo, rhythm};
+use crate::support::{deaf_port, repo, rhythm};
+use crossbeam_channel::Receiver;
 use rand::{Rng, SeedableRng};
 use rhythm_robot::RobotModel;
 use serde_json::Value;
+use std::io::BufRead as _;
 use std::net::UdpSocket;
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
-
-/// Ports the OS says are free now (bound and released; the tests bind them right after).
-fn free_ports(n: usize) -> Vec<u16> {
-    let sockets: Vec<UdpSocket> = (0..n)
-        .map(|_| UdpSocket::bind("127.0.0.1:0").unwrap())
-        .collect();
-    sockets
-        .iter()
-        .map(|s| s.local_addr().unwrap().port())
-        .collect()
-}
 
 /// A child process that is killed if the test ends early.
 struct Proc(Child);
@@ -58,15 +52,128 @@ fn spawn(dir: &Path, args: &[&str]) -> Proc {
     Proc(child)
 }
 
-/// The daemon's configuration for these ports, written to `dir/rhythm.toml`.
-fn write_config(dir: &Path, [input, control, state, robot]: [u16; 4], extra: &str) {
+/// Spawns with its log at `info` on a pipe, read line by line into the returned channel (the
+/// pipe is drained for the process's whole life).
+fn spawn_logged(dir: &Path, args: &[&str]) -> (Proc, Receiver<String>) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_rhythm"))
+        .args(args)
+        .current_dir(dir)
+        .env("RUST_LOG", "info")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the rhythm binary runs");
+    let stderr = child.stderr.take().unwrap();
+    let (tx, rx) = crossbeam_channel::unbounded();
+    std::thread::spawn(move || {
+        for line in std::io::BufReader::new(stderr).lines() {
+            let Ok(line) = line else { return };
+            let _ = tx.send(line);
+        }
+    });
+    (Proc(child), rx)
+}
+
+/// The first log line containing `marker`, waiting at most 20 s; `None` if the process ended
+/// first. No line may carry colour codes (stderr is a pipe).
+fn try_logged_line(log: &Receiver<String>, marker: &str) -> Option<String> {
+    let deadline = Instant::now() + Duration::from_secs(20);
+    loop {
+        let line = match log.recv_deadline(deadline) {
+            Ok(line) => line,
+            Err(crossbeam_channel::RecvTimeoutError::Disconnected) => return None,
+            Err(crossbeam_channel::RecvTimeoutError::Timeout) => {
+                panic!("no log line with `{marker}` within 20 s")
+            }
+        };
+        assert!(
+            !line.contains('\x1b'),
+            "colour codes in a log that is not a terminal: {line:?}"
+        );
+        if line.contains(marker) {
+            return Some(line);
+        }
+    }
+}
+
+/// The first log line containing `marker`.
+fn logged_line(log: &Receiver<String>, marker: &str) -> String {
+    try_logged_line(log, marker).unwrap_or_else(|| panic!("the process ended before `{marker}`"))
+}
+
+/// The value of `key=VALUE` in a log line.
+fn field(line: &str, key: &str) -> String {
+    let at = line
+        .find(&format!(" {key}="))
+        .unwrap_or_else(|| panic!("no `{key}=` in {line}"));
+    let value = &line[at + key.len() + 2..];
+    value.split_whitespace().next().unwrap().to_owned()
+}
+
+/// A daemon bound to port 0 everywhere, with its input and control addresses from its log.
+struct Running {
+    proc: Proc,
+    input: String,
+    control: String,
+}
+
+fn start_daemon(dir: &Path, args: &[&str]) -> Running {
+    let (proc, log) = spawn_logged(dir, args);
+    let line = logged_line(&log, "daemon running");
+    Running {
+        proc,
+        input: field(&line, "input"),
+        control: field(&line, "control"),
+    }
+}
+
+/// The daemon and the simulated arm, connected: each needs the other's address at start (the
+/// daemon sends no target before a joint state, so the sim must know where to send states). The
+/// daemon binds port 0 everywhere; the sim's listening port is picked free and, should another
+/// process take it before the sim binds it, picked again.
+fn start_daemon_and_sim(
+    dir: &Path,
+    daemon_args: &[&str],
+    sim_args: &[&str],
+) -> (Running, Proc, String) {
+    for _ in 0..5 {
+        let listen = UdpSocket::bind("127.0.0.1:0")
+            .unwrap()
+            .local_addr()
+            .unwrap()
+            .to_string();
+        write_config(dir, &listen, "");
+        let (proc, log) = spawn_logged(dir, daemon_args);
+        let line = logged_line(&log, "daemon running");
+        let daemon = Running {
+            proc,
+            input: field(&line, "input"),
+            control: field(&line, "control"),
+        };
+        let joint_state = field(&line, "joint_state");
+        let mut all = vec!["sim", "--listen", &listen, "--state-to", &joint_state];
+        all.extend_from_slice(sim_args);
+        let (sim, sim_log) = spawn_logged(dir, &all);
+        // Run outside the repository, it says it uses the robot model built into the binary.
+        let model = logged_line(&sim_log, "config/hoap2.toml is not in");
+        assert!(model.contains("built into the binary"), "{model}");
+        if try_logged_line(&sim_log, "joint server running").is_some() {
+            return (daemon, sim, listen);
+        }
+    }
+    panic!("the simulated arm could not bind a free port in five tries");
+}
+
+/// The daemon's configuration (every port 0, the robot at `robot`), written to
+/// `dir/rhythm.toml`.
+fn write_config(dir: &Path, robot: &str, extra: &str) {
     let text = format!(
         r#"
 [daemon.net]
-input = "127.0.0.1:{input}"
-control = "127.0.0.1:{control}"
-joint_state = "127.0.0.1:{state}"
-robot = "127.0.0.1:{robot}"
+input = "127.0.0.1:0"
+control = "127.0.0.1:0"
+joint_state = "127.0.0.1:0"
+robot = "{robot}"
 
 [daemon.input]
 dofs = [
@@ -82,8 +189,8 @@ dir = "store"
     std::fs::write(dir.join("rhythm.toml"), text).unwrap();
 }
 
-fn ctl(dir: &Path, args: &[&str]) -> Result<String, String> {
-    let mut all = vec!["ctl", "--config", "rhythm.toml"];
+fn ctl(dir: &Path, to: &str, args: &[&str]) -> Result<String, String> {
+    let mut all = vec!["ctl", "--config", "rhythm.toml", "--to", to];
     all.extend_from_slice(args);
     let out = rhythm(dir, &all);
     if out.status.success() {
@@ -93,15 +200,15 @@ fn ctl(dir: &Path, args: &[&str]) -> Result<String, String> {
     }
 }
 
-fn status(dir: &Path) -> Value {
-    serde_json::from_str(&ctl(dir, &["status"]).expect("status")).expect("status is JSON")
+fn status(dir: &Path, to: &str) -> Value {
+    serde_json::from_str(&ctl(dir, to, &["status"]).expect("status")).expect("status is JSON")
 }
 
 /// Polls status until `ready` holds, for at most `limit`.
-fn wait_for(dir: &Path, limit: Duration, ready: impl Fn(&Value) -> bool) -> Value {
+fn wait_for(dir: &Path, to: &str, limit: Duration, ready: impl Fn(&Value) -> bool) -> Value {
     let start = Instant::now();
     loop {
-        if let Ok(text) = ctl(dir, &["status"]) {
+        if let Ok(text) = ctl(dir, to, &["status"]) {
             let s: Value = serde_json::from_str(&text).unwrap();
             if ready(&s) {
                 return s;
@@ -125,28 +232,20 @@ fn all_locked(s: &Value) -> bool {
 fn learn_then_replay_through_the_simulated_arm_with_hot_switches() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let ports = free_ports(4);
-    let [input, control, state, robot] = [ports[0], ports[1], ports[2], ports[3]];
-    write_config(d, [input, control, state, robot], "");
-    let listen = format!("127.0.0.1:{robot}");
-    let state_to = format!("127.0.0.1:{state}");
-    let sim = spawn(
-        d,
-        &[
-            "sim",
-            "--listen",
-            &listen,
-            "--state-to",
-            &state_to,
-            "--report",
-            "sim.json",
-        ],
-    );
-    let daemon = spawn(
+    let (
+        Running {
+            proc: daemon,
+            input: to,
+            control,
+        },
+        sim,
+        listen,
+    ) = start_daemon_and_sim(
         d,
         &["daemon", "--config", "rhythm.toml", "--record", "run.mcap"],
+        &["--report", "sim.json"],
     );
-    let to = format!("127.0.0.1:{input}");
+    let c = control.as_str();
     let _feed = spawn(
         d,
         &[
@@ -162,7 +261,7 @@ fn learn_then_replay_through_the_simulated_arm_with_hot_switches() {
         ],
     );
     // Learning: the clocks lock and the arm follows the learner's output.
-    let learned = wait_for(d, Duration::from_secs(40), all_locked);
+    let learned = wait_for(d, c, Duration::from_secs(40), all_locked);
     assert_eq!(learned["robot"]["link"], "up", "{learned}");
     let omega = learned["omega"][0].as_f64().unwrap();
     let true_omega = std::f64::consts::TAU * 1.5;
@@ -171,9 +270,9 @@ fn learn_then_replay_through_the_simulated_arm_with_hot_switches() {
         "Ω = {omega}, demonstration ≈ {true_omega}"
     );
 
-    ctl(d, &["mode", "replay"]).unwrap();
+    ctl(d, c, &["mode", "replay"]).unwrap();
     std::thread::sleep(Duration::from_secs(2));
-    let replaying = status(d);
+    let replaying = status(d, c);
     assert_eq!(replaying["mode"], "replay");
     // The arm follows: the hand's error to the applied target stays within a few mm.
     let hand = replaying["tracking"]["hand_mm"].as_array().unwrap();
@@ -195,14 +294,14 @@ fn learn_then_replay_through_the_simulated_arm_with_hot_switches() {
     ];
     for _ in 0..12 {
         std::thread::sleep(Duration::from_millis(rng.random_range(30..400)));
-        let c = commands[rng.random_range(0..commands.len())];
+        let command = commands[rng.random_range(0..commands.len())];
         // Modulation outside replay is refused (and says so); every switch is accepted.
-        let _ = ctl(d, c);
+        let _ = ctl(d, c, command);
     }
-    ctl(d, &["mode", "replay"]).unwrap();
+    ctl(d, c, &["mode", "replay"]).unwrap();
     std::thread::sleep(Duration::from_millis(500));
-    let last = status(d);
-    ctl(d, &["shutdown"]).unwrap();
+    let last = status(d, c);
+    ctl(d, c, &["shutdown"]).unwrap();
     assert!(
         daemon.wait_exit(Duration::from_secs(10)),
         "the daemon did not stop cleanly"
@@ -210,19 +309,26 @@ fn learn_then_replay_through_the_simulated_arm_with_hot_switches() {
     assert_eq!(last["targets"]["limit_clamps"], 0, "{last}");
 
     // Every target the daemon sent, from its recording: within the limits, and never more than
-    // the velocity limit allows in one tick from the one before — through every switch.
+    // the velocity limit allows from the one before over the time between them (one tick, or
+    // the gap after which the daemon restarts from the measured posture) — through every
+    // switch. The joint server judges them the same way.
     let ticks = wait_recording(&d.join("run.mcap"));
     let model = RobotModel::hoap2();
-    let targets: Vec<&Vec<f64>> = ticks.iter().filter_map(|t| t.targets.as_ref()).collect();
+    let targets: Vec<(u64, &Vec<f64>)> = ticks
+        .iter()
+        .filter_map(|t| Some((t.time_ns, t.targets.as_ref()?)))
+        .collect();
     assert!(targets.len() > 1000, "{} targets", targets.len());
     for pair in targets.windows(2) {
+        let ((t0, q0), (t1, q1)) = (pair[0], pair[1]);
+        let dt = (t1.saturating_sub(t0) as f64 * 1e-9).max(0.01);
         for (i, joint) in model.joints().iter().enumerate() {
             let l = &joint.limits;
-            assert!(l.contains(pair[1][i]), "joint {i} beyond its limits");
-            let step = (pair[1][i] - pair[0][i]).abs();
+            assert!(l.contains(q1[i]), "joint {i} beyond its limits");
+            let step = (q1[i] - q0[i]).abs();
             assert!(
-                step <= l.velocity_max * 0.01 * (1.0 + 1e-9),
-                "joint {i} jumped {step} rad"
+                step <= l.velocity_max * dt * (1.0 + 1e-9),
+                "joint {i} jumped {step} rad in {dt} s"
             );
         }
     }
@@ -263,10 +369,15 @@ fn wait_recording(path: &Path) -> Vec<rhythm_daemon::record::Recorded> {
 fn kill_9_then_resume_continues_replay_from_the_checkpoint() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let ports = free_ports(4);
-    write_config(d, [ports[0], ports[1], ports[2], ports[3]], "");
-    let mut daemon = spawn(d, &["daemon", "--config", "rhythm.toml"]);
-    let to = format!("127.0.0.1:{}", ports[0]);
+    // No joint server: the daemon sends no target before a joint state.
+    let (_robot, robot) = deaf_port();
+    write_config(d, &robot, "");
+    let Running {
+        proc: mut daemon,
+        input: to,
+        control,
+    } = start_daemon(d, &["daemon", "--config", "rhythm.toml"]);
+    let c = control.as_str();
     let feed = spawn(
         d,
         &[
@@ -279,12 +390,16 @@ fn kill_9_then_resume_continues_replay_from_the_checkpoint() {
             "1.5",
         ],
     );
-    let learned = wait_for(d, Duration::from_secs(40), |s| {
+    let learned = wait_for(d, c, Duration::from_secs(40), |s| {
         all_locked(s) && s["checkpoints"].as_u64().unwrap_or(0) >= 3
     });
+    // Let one more checkpoint land (one per second of learning), then kill the daemon without a
+    // chance to clean up.
+    let landed = learned["checkpoints"].as_u64().unwrap();
+    wait_for(d, c, Duration::from_secs(10), |s| {
+        s["checkpoints"].as_u64().unwrap_or(0) > landed
+    });
     drop(feed);
-    // Let one more checkpoint land, then kill the daemon without a chance to clean up.
-    std::thread::sleep(Duration::from_millis(1200));
     daemon.0.kill().unwrap();
     daemon.0.wait().unwrap();
     let checkpoint: Value =
@@ -293,23 +408,24 @@ fn kill_9_then_resume_continues_replay_from_the_checkpoint() {
     let saved_omega = checkpoint["clocks"][0]["omega"].as_f64().unwrap();
     assert!((saved_omega / learned["omega"][0].as_f64().unwrap() - 1.0).abs() < 0.05);
 
-    let resumed = spawn(d, &["daemon", "--config", "rhythm.toml", "--resume"]);
-    let s = wait_for(d, Duration::from_secs(10), |s| s["mode"] == "replay");
+    let resumed = start_daemon(d, &["daemon", "--config", "rhythm.toml", "--resume"]);
+    let c = resumed.control.as_str();
+    let s = wait_for(d, c, Duration::from_secs(10), |s| s["mode"] == "replay");
     assert_eq!(s["learned"], true);
     let omega = s["omega"][0].as_f64().unwrap();
     assert!(
         (omega - saved_omega).abs() < 1e-3,
         "resumed at Ω = {omega}, saved {saved_omega}"
     );
-    ctl(d, &["shutdown"]).unwrap();
-    assert!(resumed.wait_exit(Duration::from_secs(10)));
+    ctl(d, c, &["shutdown"]).unwrap();
+    assert!(resumed.proc.wait_exit(Duration::from_secs(10)));
 }
 
 #[test]
 fn control_is_refused_without_the_key_and_counted() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let ports = free_ports(4);
+    let (_robot, robot) = deaf_port();
     std::fs::write(
         d.join("key.hex"),
         "00112233445566778899aabbccddeeff00112233445566778899aabbccddeeff\n",
@@ -322,27 +438,31 @@ fn control_is_refused_without_the_key_and_counted() {
     .unwrap();
     write_config(
         d,
-        [ports[0], ports[1], ports[2], ports[3]],
+        &robot,
         "\n[daemon.control]\nkey_file = \"key.hex\"\ntimeout_ms = 300\n",
     );
-    let daemon = spawn(d, &["daemon", "--config", "rhythm.toml"]);
-    wait_for(d, Duration::from_secs(10), |s| s["mode"] == "learn");
+    let Running {
+        proc: daemon,
+        control,
+        ..
+    } = start_daemon(d, &["daemon", "--config", "rhythm.toml"]);
+    let c = control.as_str();
+    wait_for(d, c, Duration::from_secs(10), |s| s["mode"] == "learn");
     // Unsigned, and signed with the wrong key: no reply, nothing done.
-    let to = format!("127.0.0.1:{}", ports[1]);
-    let unsigned = rhythm(d, &["ctl", "--to", &to, "mode", "hold"]);
+    let unsigned = rhythm(d, &["ctl", "--to", c, "mode", "hold"]);
     assert!(!unsigned.status.success());
     assert!(String::from_utf8_lossy(&unsigned.stderr).contains("no reply"));
-    let forged = ctl(d, &["--key-file", "wrong.hex", "mode", "hold"]);
+    let forged = ctl(d, c, &["--key-file", "wrong.hex", "mode", "hold"]);
     assert!(forged.is_err());
-    let s = status(d);
+    let s = status(d, c);
     assert_eq!(s["mode"], "learn", "a refused command was acted on");
     // ports.control = [rx, ok, refused, tx, tx_err]: two refused, the status requests served.
-    let c = s["ports"]["control"].as_array().unwrap();
-    assert!(c[2].as_u64().unwrap() >= 2, "{c:?}");
+    let counts = s["ports"]["control"].as_array().unwrap();
+    assert!(counts[2].as_u64().unwrap() >= 2, "{counts:?}");
     // Replay before anything was learned is refused, with a reason.
-    let e = ctl(d, &["mode", "replay"]).unwrap_err();
+    let e = ctl(d, c, &["mode", "replay"]).unwrap_err();
     assert!(e.contains("nothing learned yet"), "{e}");
-    ctl(d, &["shutdown"]).unwrap();
+    ctl(d, c, &["shutdown"]).unwrap();
     assert!(daemon.wait_exit(Duration::from_secs(10)));
 }
 

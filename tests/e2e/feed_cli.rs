@@ -1,6 +1,6 @@
 //! `rhythm feed`: the binary's sources end to end into a test socket on loopback.
 
-use crate::support::rhythm;
+use crate::support::{deaf_port, rhythm};
 use rhythm_wire::{InputSample, MAX_DATAGRAM, Message};
 use std::io::Write;
 use std::net::UdpSocket;
@@ -19,9 +19,14 @@ fn take(socket: &UdpSocket, n: usize) -> Vec<InputSample> {
     let mut buf = [0u8; MAX_DATAGRAM];
     (0..n)
         .map(|i| {
-            let len = socket
-                .recv(&mut buf)
-                .unwrap_or_else(|e| panic!("datagram {} of {n}: {e}", i + 1));
+            let len = loop {
+                match socket.recv(&mut buf) {
+                    Ok(len) => break len,
+                    // A signal to the test process (a child exiting) is not the end of the wait.
+                    Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                    Err(e) => panic!("datagram {} of {n}: {e}", i + 1),
+                }
+            };
             InputSample::decode(&buf[..len]).unwrap()
         })
         .collect()
@@ -150,14 +155,39 @@ fn feed_synth_sends_at_its_rate_for_its_duration() {
             &to,
         ],
     );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    // A sampling tick the source reached more than a period late is skipped and counted (the
+    // machine may be busy): every tick of the 0.5 s is either sent or counted as skipped.
+    let count = |what: &str| -> u64 {
+        stderr
+            .split(';')
+            .find_map(|part| {
+                part.trim()
+                    .strip_suffix(what)?
+                    .rsplit(' ')
+                    .next()?
+                    .parse()
+                    .ok()
+            })
+            .unwrap_or(0)
+    };
+    let sent = stderr
+        .split("sent ")
+        .nth(1)
+        .and_then(|rest| rest.split(' ').next()?.parse::<u64>().ok())
+        .unwrap_or_else(|| panic!("no count in {stderr}"));
+    assert_eq!(sent + count(" late ticks skipped"), 100, "{stderr}");
+    let got = take(&socket, sent as usize);
+    assert!(got.iter().map(|s| s.sequence).eq(1..=sent), "{stderr}");
+    // At 200 Hz on the tick grid, within the 0.5 s.
     assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+        got.windows(2).all(|w| w[1].time_ns > w[0].time_ns)
+            && got
+                .iter()
+                .all(|s| s.time_ns % 5_000_000 == 0 && s.time_ns <= 495_000_000),
+        "{stderr}"
     );
-    let got = take(&socket, 100);
-    assert_eq!(got[99].sequence, 100);
-    assert_eq!(got[99].time_ns, 99 * 5_000_000);
     assert!(
         got.iter()
             .all(|s| s.channel_count == 2 && s.valid_mask == 0b11)
@@ -227,4 +257,63 @@ fn feed_mouse_with_a_missing_device_names_it_and_the_way_to_look() {
     );
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("there are no event devices"));
+}
+
+#[test]
+fn feed_with_nothing_listening_says_the_destination_refused() {
+    let (_holder, to) = deaf_port();
+    let out = rhythm(
+        std::path::Path::new("."),
+        &[
+            "feed",
+            "synth",
+            "circle",
+            "--rate",
+            "200",
+            "--seconds",
+            "0.2",
+            "--to",
+            &to,
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains(&format!("{to} refused datagrams")) && stderr.contains("ICMP"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn ctl_takes_its_options_after_the_subcommand_and_refuses_modulations_out_of_range() {
+    let (_daemon, to) = deaf_port();
+    let out = rhythm(
+        std::path::Path::new("."),
+        &[
+            "ctl",
+            "status",
+            "--to",
+            &to,
+            "--set",
+            "daemon.control.timeout_ms=200",
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    // Parsed and sent: the failure is the missing daemon, not the command line (clap's code 2).
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(!stderr.contains("unexpected argument"), "{stderr}");
+    let out = rhythm(
+        std::path::Path::new("."),
+        &["ctl", "set", "r=100", "g=5", "omega=200", "--to", &to],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    for want in [
+        "r = 100 is outside 0 to 3",
+        "g = 5 is outside -1 to 1",
+        "omega = 200 is outside 0 to 37.6991 rad/s",
+        "nothing sent",
+    ] {
+        assert!(stderr.contains(want), "{want}: {stderr}");
+    }
 }

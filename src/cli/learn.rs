@@ -22,8 +22,9 @@ pub struct LearnArgs {
     /// Where to write the per-tick trace (CSV).
     #[arg(long, value_name = "TRACE.csv")]
     pub trace: PathBuf,
-    /// Write the primitive even when it is not usable (never locked, locked too briefly,
-    /// aperiodic, out of range, too short); its `quality.verdict` says why.
+    /// Write the primitive and the trace even when the result is not usable (never locked,
+    /// locked too briefly, aperiodic, out of range, too short; the primitive's
+    /// `quality.verdict` says which). Without it such a result writes nothing and exits 3.
     #[arg(long)]
     pub keep_unlocked: bool,
     #[command(flatten)]
@@ -129,10 +130,6 @@ pub fn run(args: LearnArgs) -> Result<()> {
     if usable || args.keep_unlocked {
         primitive_file::write(&mut primitive_out, &primitive)?;
         commit_all(vec![trace.into_file(), primitive_out])?;
-    } else {
-        // The trace shows why; the primitive is not written (its temporary file goes with it).
-        drop(primitive_out);
-        commit_all(vec![trace.into_file()])?;
     }
     println!(
         "learned {} DOF from {}: {ticks} ticks ({:.2} s at dt = {} s)",
@@ -182,7 +179,9 @@ pub fn run(args: LearnArgs) -> Result<()> {
         );
     }
     println!("quality: {quality}");
-    println!("trace: {}", args.trace.display());
+    if usable || args.keep_unlocked {
+        println!("trace: {}", args.trace.display());
+    }
     if usable {
         println!("primitive: {}", args.primitive.display());
         Ok(())
@@ -195,8 +194,9 @@ pub fn run(args: LearnArgs) -> Result<()> {
         Ok(())
     } else {
         Err(NotUsable(format!(
-            "not usable, no primitive written ({}; --keep-unlocked writes it anyway): {}",
+            "not usable, nothing written ({} and {}; --keep-unlocked writes them anyway): {}",
             args.primitive.display(),
+            args.trace.display(),
             quality.verdict
         ))
         .into())

@@ -7,7 +7,7 @@ use std::f64::consts::TAU;
 
 /// RMS distance between one replayed period and the exact shape, at the best phase shift and
 /// size, relative to the shape's RMS.
-fn replay_shape_error(learner: &mut Learner, shape: Shape) -> f64 {
+pub(crate) fn replay_shape_error(learner: &mut Learner, shape: Shape) -> f64 {
     learner.set_mode(Mode::Replay);
     let n = (TAU / learner.omega(0) / 0.01).round() as usize;
     for _ in 0..2 * n {
@@ -46,7 +46,7 @@ fn replay_shape_error(learner: &mut Learner, shape: Shape) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-fn learned(shape: Shape, params: HandParams, seed: u64) -> Learner {
+pub(crate) fn learned(shape: Shape, params: HandParams, seed: u64) -> Learner {
     let hand = HandMotion::new(shape, params, seed).unwrap();
     let mut learner = Learner::new(&LearnerParams::default(), 2).unwrap();
     for k in 0..4000 {

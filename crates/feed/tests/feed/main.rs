@@ -9,4 +9,5 @@ mod recognition;
 mod replay_udp;
 mod sending;
 mod support;
+mod survey;
 mod synth_csv;

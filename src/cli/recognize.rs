@@ -66,6 +66,9 @@ pub fn run(args: RecognizeArgs) -> Result<()> {
         );
     }
     ranked.sort_by(|a, b| b.1.total_cmp(&a.1).then_with(|| a.0.path.cmp(&b.0.path)));
+    if !args.json {
+        println!("query: {}", quality_of(&query));
+    }
     for (entry, similarity, shift) in ranked {
         let name = name_of(&entry.path);
         if args.json {
@@ -74,16 +77,26 @@ pub fn run(args: RecognizeArgs) -> Result<()> {
                 "path": entry.path.display().to_string(),
                 "similarity": similarity,
                 "shift": shift,
+                "quality": entry.primitive.quality,
             });
             println!("{line}");
         } else {
             println!(
-                "{similarity:>8.4}  shift {shift:>3}  {name}  ({})",
-                entry.path.display()
+                "{similarity:>8.4}  shift {shift:>3}  {name}  ({}; {})",
+                entry.path.display(),
+                quality_of(&entry.primitive)
             );
         }
     }
     Ok(())
+}
+
+/// A primitive's quality in one line, or that it has none recorded.
+fn quality_of(p: &rhythm_learner::Primitive) -> String {
+    match &p.quality {
+        Some(q) => format!("{}: {q}", q.verdict),
+        None => "quality not recorded".to_owned(),
+    }
 }
 
 /// The primitive files `source` names: itself, or a directory's `*.json` files, sorted.

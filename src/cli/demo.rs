@@ -4,7 +4,13 @@
 //! locked, switches to replay, modulates Ω ×2, r ×1.5 and g in turn through the control port
 //! like `rhythm ctl`, and prints what happened — Ω learned against the true one, the lock time,
 //! what the arm did in each phase (measured from the recording), the tracking error, the loop's
-//! timing — and where the recording is.
+//! timing — and where the recording is. It fails (exit status 1) unless the modulations landed
+//! at the hand as asked: frequency ×2 ± 2 %, half-width ×1.5 ± 5 %, centre moved ± 3 mm.
+//!
+//! The daemon learns each DOF's range from the demonstration (the default, as for any user's
+//! feeder in pixels): the figure-8 spans half the arm's workspace rectangle, so that the
+//! half-width ×1.5 and the centre shift stay inside it. A movement asked beyond the rectangle
+//! is clamped at its edge, where the joints' velocity limits also bend the hand's path.
 
 use super::ConfigArgs;
 use super::daemon::init_logging;
@@ -48,10 +54,11 @@ pub struct DemoArgs {
     pub config: ConfigArgs,
 }
 
-/// The feeder's pixel ranges that map onto the workspace: the figure-8 is 150 px ± 10 % wide
-/// about (0, 0), y grows downwards as on a screen.
-const X_RANGE: (f64, f64) = (-200.0, 200.0);
-const Y_RANGE: (f64, f64) = (100.0, -100.0);
+/// How far the modulations may land from what was asked: frequency and half-width as a
+/// relative error of the ratio, the centre's shift in mm.
+const FREQUENCY_TOLERANCE: f64 = 0.02;
+const HALF_WIDTH_TOLERANCE: f64 = 0.05;
+const CENTRE_TOLERANCE_MM: f64 = 3.0;
 /// The learner counts as settled when every clock has stayed locked for [`STEADY_S`], after at
 /// least [`MIN_LEARN_S`] of learning. (Ω itself wanders with the demonstration's tempo.)
 const STEADY_S: f64 = 3.0;
@@ -217,22 +224,18 @@ pub fn run(args: DemoArgs) -> Result<()> {
     d.net.control = loopback;
     d.net.joint_state = loopback;
     d.store.dir = args.out.join("store");
-    d.input.dofs = vec![
-        DofSource {
-            name: "x".to_owned(),
+    // Ranges learned from the demonstration (pixels).
+    d.input.dofs = ["x", "y"]
+        .iter()
+        .zip(0..)
+        .map(|(name, channel)| DofSource {
+            name: (*name).to_owned(),
             device: 1,
-            channel: 0,
-            min: X_RANGE.0,
-            max: X_RANGE.1,
-        },
-        DofSource {
-            name: "y".to_owned(),
-            device: 1,
-            channel: 1,
-            min: Y_RANGE.0,
-            max: Y_RANGE.1,
-        },
-    ];
+            channel,
+            min: None,
+            max: None,
+        })
+        .collect();
     d.mapping.space = Space::Task;
     d.mapping.arm = ArmName::Right;
     let key = if d.control.key_file.as_os_str().is_empty() {
@@ -456,22 +459,9 @@ pub fn run(args: DemoArgs) -> Result<()> {
             None => println!("  {:<8} {:<24} (too little data)", p.name, p.command),
         }
     }
-    if let (Some(Some(base)), Some(Some(fast)), Some(Some(wide)), Some(Some(moved))) = (
-        motions.first(),
-        motions.get(1),
-        motions.get(2),
-        motions.get(3),
-    ) {
-        println!(
-            "  → frequency ×{:.3} (asked ×2), half-width ×{:.3} (asked ×1.5), centre moved by \
-             ({:+.1}, {:+.1}) mm (asked {:+.1}, {:+.1})",
-            fast.frequency_hz / base.frequency_hz,
-            wide.half_width_mm / base.half_width_mm,
-            moved.centre_mm.0 - base.centre_mm.0,
-            moved.centre_mm.1 - base.centre_mm.1,
-            g_shift * scale_mm.0,
-            g_shift * scale_mm.1
-        );
+    let checks = check(&motions, (g_shift * scale_mm.0, g_shift * scale_mm.1));
+    match &checks {
+        Ok(c) | Err(c) => println!("  → {}", c.text),
     }
     let tracking = &last["tracking"];
     let pcts = |v: &Value| floats(v);
@@ -532,6 +522,8 @@ pub fn run(args: DemoArgs) -> Result<()> {
             "centre_mm": m.map(|m| [m.centre_mm.0, m.centre_mm.1]),
         })).collect::<Vec<_>>(),
         "status": last, "simulator": sim_report, "checkpoints": summary.checkpoints,
+        "checks": match &checks { Ok(c) | Err(c) => c.json.clone() },
+        "passed": checks.is_ok(),
     });
     rhythm_io::AtomicFile::write(&report_path, format!("{report:#}\n").as_bytes())?;
     match &summary.recorded {
@@ -543,5 +535,70 @@ pub fn run(args: DemoArgs) -> Result<()> {
         ),
         None => println!("\nreport: {}", report_path.display()),
     }
-    Ok(())
+    match checks {
+        Ok(_) => Ok(()),
+        Err(c) => bail!(
+            "the modulations did not land as asked at the hand: {}",
+            c.text
+        ),
+    }
+}
+
+/// The modulation check's verdict: a line for the report and its figures.
+struct Checked {
+    text: String,
+    json: Value,
+}
+
+/// Judges the phases (replay, Ω ×2, r ×1.5, g shifted by `shift_mm`) against what was asked.
+fn check(motions: &[Option<Motion>], shift_mm: (f64, f64)) -> Result<Checked, Checked> {
+    let (Some(Some(base)), Some(Some(fast)), Some(Some(wide)), Some(Some(moved))) = (
+        motions.first(),
+        motions.get(1),
+        motions.get(2),
+        motions.get(3),
+    ) else {
+        return Err(Checked {
+            text: "a phase had too little data to measure".to_owned(),
+            json: Value::Null,
+        });
+    };
+    let frequency = fast.frequency_hz / base.frequency_hz;
+    let half_width = wide.half_width_mm / base.half_width_mm;
+    let moved_mm = (
+        moved.centre_mm.0 - base.centre_mm.0,
+        moved.centre_mm.1 - base.centre_mm.1,
+    );
+    let frequency_ok = (frequency / 2.0 - 1.0).abs() <= FREQUENCY_TOLERANCE;
+    let half_width_ok = (half_width / 1.5 - 1.0).abs() <= HALF_WIDTH_TOLERANCE;
+    let centre_ok = (moved_mm.0 - shift_mm.0).abs() <= CENTRE_TOLERANCE_MM
+        && (moved_mm.1 - shift_mm.1).abs() <= CENTRE_TOLERANCE_MM;
+    let mark = |ok: bool| if ok { "ok" } else { "FAILED" };
+    let checked = Checked {
+        text: format!(
+            "frequency ×{frequency:.3} (asked ×2 ± {:.0} %: {}), half-width ×{half_width:.3} \
+             (asked ×1.5 ± {:.0} %: {}), centre moved by ({:+.1}, {:+.1}) mm (asked {:+.1}, \
+             {:+.1} ± {CENTRE_TOLERANCE_MM:.0} mm: {})",
+            100.0 * FREQUENCY_TOLERANCE,
+            mark(frequency_ok),
+            100.0 * HALF_WIDTH_TOLERANCE,
+            mark(half_width_ok),
+            moved_mm.0,
+            moved_mm.1,
+            shift_mm.0,
+            shift_mm.1,
+            mark(centre_ok)
+        ),
+        json: json!({
+            "frequency_ratio": frequency, "frequency_ok": frequency_ok,
+            "half_width_ratio": half_width, "half_width_ok": half_width_ok,
+            "centre_moved_mm": [moved_mm.0, moved_mm.1], "centre_asked_mm": [shift_mm.0, shift_mm.1],
+            "centre_ok": centre_ok,
+        }),
+    };
+    if frequency_ok && half_width_ok && centre_ok {
+        Ok(checked)
+    } else {
+        Err(checked)
+    }
 }

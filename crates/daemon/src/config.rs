@@ -96,10 +96,13 @@ pub struct DofSource {
     pub device: u16,
     /// Channel index within that device's samples, 0..8.
     pub channel: u8,
-    /// The channel value that maps to −1.
-    pub min: f64,
+    /// The channel value that maps to −1; with `max`, a fixed range. Both absent: the range is
+    /// learned from the demonstration ([`crate::range`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min: Option<f64>,
     /// The channel value that maps to +1.
-    pub max: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max: Option<f64>,
 }
 
 /// `[daemon.input]`.
@@ -117,6 +120,13 @@ pub struct InputConfig {
     /// Samples kept per device (fixed memory): enough for the longest host pause at the device's
     /// rate.
     pub buffer: usize,
+    /// A learned range puts the demonstration's extent at ±`fill` of the normalised range, so
+    /// that an amplitude or centre modulation of the replay has room on the robot's workspace.
+    pub fill: f64,
+    /// Time constant (s) with which a learned range follows the demonstration's extent.
+    pub range_settle_s: f64,
+    /// Networks input samples are accepted from (CIDR); others are refused and counted.
+    pub allow: Vec<String>,
 }
 
 impl Default for InputConfig {
@@ -125,14 +135,17 @@ impl Default for InputConfig {
             name: name.to_owned(),
             device: 1,
             channel,
-            min: -1.0,
-            max: 1.0,
+            min: None,
+            max: None,
         };
         Self {
             dofs: vec![dof("x", 0), dof("y", 1)],
             stale_ms: 200.0,
             delay_ms: 20.0,
             buffer: 256,
+            fill: 0.5,
+            range_settle_s: 2.0,
+            allow: loopback(),
         }
     }
 }
@@ -262,14 +275,23 @@ pub struct ControlConfig {
     pub key_file: PathBuf,
     /// How long `rhythm ctl` waits for a reply (ms).
     pub timeout_ms: u64,
+    /// Serve a control address beyond loopback without a key (anyone who can reach it may
+    /// switch modes and move the arm). Without this, such a configuration is refused at start.
+    pub insecure: bool,
+}
+
+/// The loopback networks, the default of every allowlist.
+fn loopback() -> Vec<String> {
+    vec!["127.0.0.0/8".to_owned(), "::1/128".to_owned()]
 }
 
 impl Default for ControlConfig {
     fn default() -> Self {
         Self {
-            allow: vec!["127.0.0.0/8".to_owned(), "::1/128".to_owned()],
+            allow: loopback(),
             key_file: PathBuf::new(),
             timeout_ms: 2000,
+            insecure: false,
         }
     }
 }
@@ -295,6 +317,12 @@ pub struct RobotConfig {
     /// Distance (rad) the targets keep from each joint's position limits, so that a servo's
     /// overshoot does not reach the hard stop.
     pub position_margin: f64,
+    /// The joint server's control address, where `reset-fault` is forwarded to clear its
+    /// latched faults; empty: `net.robot` (the simulator serves control on its target port).
+    pub control: String,
+    /// A file holding the joint server's control key in hex (its `network.control_key`);
+    /// empty: the forwarded command is not signed.
+    pub key_file: PathBuf,
 }
 
 impl Default for RobotConfig {
@@ -306,6 +334,8 @@ impl Default for RobotConfig {
             send_velocities: true,
             velocity_margin: 0.2,
             position_margin: 0.01,
+            control: String::new(),
+            key_file: PathBuf::new(),
         }
     }
 }
@@ -427,6 +457,13 @@ impl IpNet {
     }
 }
 
+fn parse_all(networks: &[String]) -> Vec<IpNet> {
+    networks
+        .iter()
+        .filter_map(|a| IpNet::parse(a).ok())
+        .collect()
+}
+
 impl DaemonConfig {
     /// Checks every value; `dt` is the learner's tick, which is also the loop's period.
     pub fn validate(&self, dt: f64) -> Result<(), ConfigError> {
@@ -454,8 +491,19 @@ impl DaemonConfig {
                     format!("must be 0..{}", rhythm_wire::MAX_CHANNELS),
                 ));
             }
-            if !(d.min.is_finite() && d.max.is_finite() && d.min != d.max) {
-                return Err(invalid(at("max"), "min and max must be finite and differ"));
+            match (d.min, d.max) {
+                (None, None) => {}
+                (Some(min), Some(max)) if min.is_finite() && max.is_finite() && min != max => {}
+                (Some(_), Some(_)) => {
+                    return Err(invalid(at("max"), "min and max must be finite and differ"));
+                }
+                _ => {
+                    return Err(invalid(
+                        at("max"),
+                        "give both min and max (a fixed range), or neither (the range is \
+                         learned from the demonstration)",
+                    ));
+                }
             }
             if self.input.dofs[..i]
                 .iter()
@@ -486,6 +534,22 @@ impl DaemonConfig {
                     self.input.delay_ms
                 ),
             ));
+        }
+        if !(self.input.fill.is_finite() && self.input.fill > 0.0 && self.input.fill <= 1.0) {
+            return Err(invalid(
+                "input.fill",
+                format!("must be in (0, 1], got {}", self.input.fill),
+            ));
+        }
+        positive("input.range_settle_s", self.input.range_settle_s)?;
+        if self.input.allow.is_empty() {
+            return Err(invalid(
+                "input.allow",
+                "must name at least one network (loopback: \"127.0.0.0/8\")",
+            ));
+        }
+        for (i, a) in self.input.allow.iter().enumerate() {
+            IpNet::parse(a).map_err(|e| invalid(format!("input.allow[{i}]"), e))?;
         }
         if !(4..=65536).contains(&self.input.buffer) {
             return Err(invalid("input.buffer", "must be 4..=65536 samples"));
@@ -559,6 +623,7 @@ impl DaemonConfig {
         if self.control.timeout_ms == 0 {
             return Err(invalid("control.timeout_ms", "must be > 0"));
         }
+        self.robot_control()?;
         positive("robot.timeout_ms", self.robot.timeout_ms)?;
         positive("robot.hold_after_ms", self.robot.hold_after_ms)?;
         let m = self.robot.velocity_margin;
@@ -588,13 +653,52 @@ impl DaemonConfig {
         Ok(())
     }
 
-    /// The allowlist, parsed (valid after [`validate`](Self::validate)).
+    /// The control allowlist, parsed (valid after [`validate`](Self::validate)).
     pub fn allowlist(&self) -> Vec<IpNet> {
-        self.control
-            .allow
-            .iter()
-            .filter_map(|a| IpNet::parse(a).ok())
-            .collect()
+        parse_all(&self.control.allow)
+    }
+
+    /// The input allowlist, parsed (valid after [`validate`](Self::validate)).
+    pub fn input_allowlist(&self) -> Vec<IpNet> {
+        parse_all(&self.input.allow)
+    }
+
+    /// The joint server's control address: `robot.control`, or `net.robot` when it is empty.
+    pub fn robot_control(&self) -> Result<SocketAddr, ConfigError> {
+        let text = self.robot.control.trim();
+        if text.is_empty() {
+            return Ok(self.net.robot);
+        }
+        text.parse().map_err(|_| {
+            invalid(
+                "robot.control",
+                format!("`{text}` is not an address (IP:PORT), or empty for net.robot"),
+            )
+        })
+    }
+
+    /// Refuses a control address beyond loopback without a key: anyone who can reach it could
+    /// switch modes and move the arm. `control.insecure` opts out.
+    pub fn check_exposure(&self, has_key: bool) -> Result<(), ConfigError> {
+        let ip = self.net.control.ip();
+        if ip.is_loopback() || has_key || self.control.insecure {
+            return Ok(());
+        }
+        let reach = if ip.is_unspecified() {
+            "every interface".to_owned()
+        } else {
+            ip.to_string()
+        };
+        Err(invalid(
+            "net.control",
+            format!(
+                "{} listens on {reach} without a key: anyone who can reach it could switch modes \
+                 and move the arm. Give a key (`daemon.control.key_file`, e.g. from `openssl rand \
+                 -hex 32`), listen on loopback, or accept the risk with \
+                 `daemon.control.insecure = true`",
+                self.net.control
+            ),
+        ))
     }
 
     /// The DOF names, in order.
@@ -655,6 +759,37 @@ mod tests {
         let mut c = DaemonConfig::default();
         c.input.delay_ms = 300.0;
         assert_eq!(c.validate(0.01).unwrap_err().key, "input.delay_ms");
+    }
+
+    #[test]
+    fn a_range_is_both_bounds_or_none_and_exposure_needs_a_key() {
+        let mut c = DaemonConfig::default();
+        c.input.dofs[0].min = Some(0.0);
+        assert_eq!(c.validate(0.01).unwrap_err().key, "input.dofs[0].max");
+        c.input.dofs[0].max = Some(0.0);
+        assert_eq!(c.validate(0.01).unwrap_err().key, "input.dofs[0].max");
+        c.input.dofs[0].max = Some(640.0);
+        c.validate(0.01).unwrap();
+        let mut c = DaemonConfig::default();
+        c.input.allow = vec![];
+        assert_eq!(c.validate(0.01).unwrap_err().key, "input.allow");
+        let mut c = DaemonConfig::default();
+        c.robot.control = "sim:7400".into();
+        assert_eq!(c.validate(0.01).unwrap_err().key, "robot.control");
+        let mut c = DaemonConfig::default();
+        assert_eq!(c.robot_control().unwrap(), c.net.robot);
+        c.check_exposure(false).unwrap();
+        c.net.control = "0.0.0.0:7301".parse().unwrap();
+        let e = c.check_exposure(false).unwrap_err();
+        assert_eq!(e.key, "net.control");
+        assert!(
+            e.message.contains("daemon.control.key_file")
+                && e.message.contains("daemon.control.insecure = true"),
+            "{e}"
+        );
+        c.check_exposure(true).unwrap();
+        c.control.insecure = true;
+        c.check_exposure(false).unwrap();
     }
 
     #[test]

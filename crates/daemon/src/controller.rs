@@ -33,11 +33,12 @@ use rhythm_wire::{FaultFlags, InputSample, JointState, JointTargets, Mode, Modul
 use crate::config::{DaemonConfig, MAX_DOF};
 use crate::input::{Inputs, Presence};
 use crate::mapping::Mapping;
+use crate::range::{AutoRange, AutoSettings, DofRange, Normalised};
 use crate::schedule::Wake;
 use rhythm_histogram::Histogram;
 
-/// A normalised demonstration value beyond this is a broken reading: the tick gets no
-/// demonstration.
+/// A normalised demonstration value beyond this is a broken reading (ten times the range away
+/// from its centre): the tick gets no demonstration.
 pub const MAX_NORMALISED: f64 = 10.0;
 
 /// Settings of the core, derived from the configuration.
@@ -125,8 +126,17 @@ pub struct Counters {
     pub dropped_ticks: u64,
     /// Learner ticks with a demonstration, learning while locked.
     pub learned_ticks: u64,
-    /// Ticks whose demonstration was refused (non-finite or beyond ±`MAX_NORMALISED`).
+    /// Ticks whose demonstration was refused, for any of the reasons below.
     pub rejected_samples: u64,
+    /// Refused: a DOF's value was not a finite number.
+    pub rejected_not_finite: u64,
+    /// Refused: a DOF's normalised value was beyond ±`MAX_NORMALISED` (its range is wrong, or
+    /// the reading is broken).
+    pub rejected_beyond_range: u64,
+    /// Refused by the learner itself.
+    pub rejected_by_learner: u64,
+    /// Ticks with a demonstration that a learned range was not ready for yet (not learned).
+    pub settling_ticks: u64,
     /// Targets produced.
     pub targets: u64,
     /// Targets the final limit check had to change (0 unless the shaper is wrong).
@@ -234,6 +244,8 @@ pub struct CoreStatus {
     pub robot_faults: u32,
     /// Whether anything has been learned or loaded (replay possible).
     pub learned: bool,
+    /// Each DOF's range, (value at −1, value at +1) in its device's units, once known.
+    pub range: [Option<(f64, f64)>; MAX_DOF],
     /// Counters.
     pub counters: Counters,
     /// Input counters.
@@ -253,6 +265,9 @@ pub struct Outcome {
     pub message: &'static str,
     /// A checkpoint should be written (the primitive changed hands: mode switch, load).
     pub checkpoint: bool,
+    /// The robot's latched faults when the command was applied (the arm does not follow while
+    /// any is set).
+    pub robot_faults: FaultFlags,
 }
 
 impl Outcome {
@@ -261,6 +276,7 @@ impl Outcome {
             code: ReplyCode::Ok,
             message,
             checkpoint,
+            robot_faults: FaultFlags::empty(),
         }
     }
 
@@ -269,6 +285,7 @@ impl Outcome {
             code: ReplyCode::Rejected,
             message,
             checkpoint: false,
+            robot_faults: FaultFlags::empty(),
         }
     }
 }
@@ -295,6 +312,11 @@ pub struct Controller {
     next_learner: Option<u64>,
     n_dof: usize,
     demo: [f64; MAX_DOF],
+    /// The demonstration in the devices' units, before normalisation.
+    raw: [f64; MAX_DOF],
+    ranges: Vec<DofRange>,
+    /// Device restarts seen (a restart forgets the learned ranges).
+    restarts: u64,
     presence: Presence,
     y: [f64; MAX_DOF],
     ydot: [f64; MAX_DOF],
@@ -370,6 +392,21 @@ impl Controller {
             next_learner: None,
             n_dof,
             demo: [0.0; MAX_DOF],
+            raw: [0.0; MAX_DOF],
+            ranges: config
+                .input
+                .dofs
+                .iter()
+                .map(|d| match (d.min, d.max) {
+                    (Some(min), Some(max)) => DofRange::Fixed { min, max },
+                    _ => DofRange::Auto(Box::new(AutoRange::new(AutoSettings {
+                        fill: config.input.fill,
+                        settle_s: config.input.range_settle_s,
+                        dt,
+                    }))),
+                })
+                .collect(),
+            restarts: 0,
             presence: Presence::NoData,
             y: [0.0; MAX_DOF],
             ydot: [0.0; MAX_DOF],
@@ -652,19 +689,16 @@ impl Controller {
                 let _ = self.learner.step(None);
             }
             Mode::Learn => {
-                self.presence = self.inputs.sample_at(t, &mut self.demo[..n]);
-                let mut present = self.presence.present();
-                if present
-                    && self.demo[..n]
-                        .iter()
-                        .any(|v| !(v.is_finite() && v.abs() <= MAX_NORMALISED))
-                {
-                    self.counters.rejected_samples += 1;
-                    present = false;
+                self.presence = self.inputs.sample_at(t, &mut self.raw[..n]);
+                if self.inputs.counters.restarts != self.restarts {
+                    self.restarts = self.inputs.counters.restarts;
+                    self.ranges.iter_mut().for_each(DofRange::reset);
                 }
+                let present = self.presence.present() && self.normalise();
                 let demo = present.then_some(&self.demo[..n]);
                 if self.learner.step(demo).is_err() {
                     self.counters.rejected_samples += 1;
+                    self.counters.rejected_by_learner += 1;
                     let _ = self.learner.step(None);
                 } else if present {
                     self.since_checkpoint += 1;
@@ -676,6 +710,41 @@ impl Controller {
             }
         }
         self.counters.learner_ticks += 1;
+    }
+
+    /// Normalises this tick's raw demonstration into `demo` by each DOF's range (every range
+    /// sees the tick, whatever the others make of it); whether the learner may have it, and if
+    /// not, why, counted.
+    fn normalise(&mut self) -> bool {
+        let (mut settling, mut not_finite, mut beyond) = (false, false, false);
+        for d in 0..self.n_dof {
+            match self.ranges[d].push(self.raw[d]) {
+                Normalised::Value(u) if u.abs() <= MAX_NORMALISED => self.demo[d] = u,
+                Normalised::Value(u) => {
+                    self.demo[d] = u;
+                    beyond = true;
+                }
+                Normalised::Settling => settling = true,
+                Normalised::NotFinite => not_finite = true,
+            }
+        }
+        let c = &mut self.counters;
+        if not_finite || beyond {
+            c.rejected_samples += 1;
+            c.rejected_not_finite += u64::from(not_finite);
+            c.rejected_beyond_range += u64::from(beyond && !not_finite);
+            false
+        } else if settling {
+            c.settling_ticks += 1;
+            false
+        } else {
+            true
+        }
+    }
+
+    /// Each DOF's range as (value at −1, value at +1) in its device's units, once known.
+    pub fn range(&self, dof: usize) -> Option<(f64, f64)> {
+        self.ranges.get(dof).and_then(DofRange::bounds)
     }
 
     fn update_link(&mut self, now: u64) {
@@ -815,6 +884,7 @@ impl Controller {
             robot_status: self.joint_state.map_or(0, |(_, s)| s.status.bits()),
             robot_faults: self.joint_state.map_or(0, |(_, s)| s.faults.bits()),
             learned: self.learned(),
+            range: [None; MAX_DOF],
             counters: self.counters,
             input: self.inputs.counters,
             tracking_joint_urad: self.tracking_joint.percentiles(),
@@ -826,6 +896,7 @@ impl Controller {
         }
         let replaying = learner.mode() == LearnerMode::Replay;
         for d in 0..self.n_dof {
+            s.range[d] = self.range(d);
             s.learning_error[d] = learner.learning_error(d);
             (s.g[d], s.r[d]) = if replaying {
                 learner.replay_modulation(d)

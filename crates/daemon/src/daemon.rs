@@ -27,7 +27,7 @@ use crate::controller::{Controller, ControllerError, Settings, check_learner};
 use crate::record::RecordError;
 use crate::runtime::{self, LoopCommand, LoopEvent, LoopShell, Purpose, ShellParts, Timing};
 use crate::snapshot::Snapshot;
-use crate::status::PortCounters;
+use crate::watch::Watch;
 
 /// The checkpoint's file name in the store.
 pub const CHECKPOINT: &str = "checkpoint.json";
@@ -125,6 +125,7 @@ pub struct Daemon {
     config: DaemonConfig,
     model: RobotModel,
     key: Option<ControlKey>,
+    robot_key: Option<ControlKey>,
     input: UdpSocket,
     control: UdpSocket,
     robot: UdpSocket,
@@ -184,6 +185,15 @@ impl Daemon {
         } else {
             Some(read_key(&config.control.key_file).map_err(DaemonError::Key)?)
         };
+        config.check_exposure(key.is_some())?;
+        let robot_key = if config.robot.key_file.as_os_str().is_empty() {
+            None
+        } else {
+            Some(
+                read_key(&config.robot.key_file)
+                    .map_err(|e| DaemonError::Key(format!("daemon.robot.key_file: {e}")))?,
+            )
+        };
         let dir = &config.store.dir;
         std::fs::create_dir_all(dir).map_err(|source| DaemonError::Store {
             path: dir.clone(),
@@ -217,6 +227,7 @@ impl Daemon {
             config: config.clone(),
             model,
             key,
+            robot_key,
             input,
             control,
             robot,
@@ -255,6 +266,7 @@ impl Daemon {
             config,
             model,
             key,
+            robot_key,
             input,
             control,
             robot,
@@ -303,6 +315,7 @@ impl Daemon {
             input,
             robot,
             robot_addr,
+            input_allow: config.input_allowlist(),
             max_per_tick: config.net.max_datagrams_per_tick,
             commands: command_rx,
             events: event_tx,
@@ -347,10 +360,16 @@ impl Daemon {
             checkpoints: 0,
             stopping: false,
             final_status: None,
-            last_loop_ports: None,
+            watch: Watch::new(config.dof_names(), addrs.joint_state),
             write_errors: RateLimit::new(Duration::from_secs(10)),
             handle_signals: options.handle_signals,
-            joint_state_addr: addrs.joint_state,
+            robot_control: match config.robot.control.trim() {
+                // A joint server given after binding (`set_robot`) serves control there too.
+                "" => robot_addr,
+                _ => config.robot_control()?,
+            },
+            robot_key,
+            robot_faults: 0,
         };
         let io_thread = std::thread::Builder::new()
             .name("rhythm-io".into())
@@ -454,6 +473,8 @@ enum Waiting {
     Recognize,
     /// A load; its parameters become current when done.
     Load(Box<LearnerParams>),
+    /// A reset of the targets, after the joint server's answer to the forwarded ResetFault.
+    Reset(Result<String, String>),
 }
 
 #[derive(Debug)]
@@ -477,10 +498,14 @@ struct Supervisor {
     checkpoints: u64,
     stopping: bool,
     final_status: Option<String>,
-    last_loop_ports: Option<(PortCounters, PortCounters)>,
+    watch: Watch,
     write_errors: RateLimit,
     handle_signals: bool,
-    joint_state_addr: SocketAddr,
+    /// Where ResetFault is forwarded, and its key.
+    robot_control: SocketAddr,
+    robot_key: Option<ControlKey>,
+    /// The robot's latched faults as last reported by the loop.
+    robot_faults: u32,
 }
 
 async fn next_signal(signal: &mut Option<tokio::signal::unix::Signal>) {
@@ -512,11 +537,9 @@ impl Supervisor {
         };
         let mut buf = [0u8; MAX_DATAGRAM];
         let mut housekeeping = tokio::time::interval(Duration::from_millis(100));
-        // The first look at the counters (and at a robot that never answered) comes after 3 s.
-        let started = Instant::now();
-        let mut last_log = started
-            .checked_sub(Duration::from_secs(7))
-            .unwrap_or(started);
+        // The first look at the counters (and at a robot that never answered) comes after 3 s,
+        // then one every second.
+        let mut last_log = Instant::now() + Duration::from_secs(2);
         loop {
             tokio::select! {
                 received = socket.recv_from(&mut buf) => {
@@ -533,7 +556,7 @@ impl Supervisor {
                 _ = next_signal(&mut sigterm) => self.begin_shutdown("SIGTERM"),
                 _ = housekeeping.tick() => {
                     self.expire(&socket).await;
-                    if last_log.elapsed() >= Duration::from_secs(10) {
+                    if last_log.elapsed() >= Duration::from_secs(1) {
                         last_log = Instant::now();
                         self.ask(LoopCommand::Status { id: 0 }, None, Waiting::Log);
                     }
@@ -623,7 +646,8 @@ impl Supervisor {
                 Waiting::Outcome,
             ),
             Command::ResetFault => {
-                self.ask(LoopCommand::ResetFault { id: 0 }, to, Waiting::Outcome)
+                let robot = self.forward_reset().await;
+                self.ask(LoopCommand::ResetFault { id: 0 }, to, Waiting::Reset(robot))
             }
             Command::Status => self.ask(LoopCommand::Status { id: 0 }, to, Waiting::Status),
             Command::Save(name) => self.ask(
@@ -689,6 +713,32 @@ impl Supervisor {
         }
     }
 
+    /// Forwards a ResetFault to the joint server's control address (signed with its key, if
+    /// configured): its answer, or why there was none.
+    async fn forward_reset(&self) -> Result<String, String> {
+        let (to, key) = (self.robot_control, self.robot_key.clone());
+        let timeout = Duration::from_millis(500);
+        let asked = tokio::task::spawn_blocking(move || {
+            crate::client::request(to, key.as_ref(), Command::ResetFault, timeout)
+        })
+        .await;
+        match asked {
+            Ok(Ok(reply)) if reply.code == ReplyCode::Ok => Ok(reply.text.as_str().to_owned()),
+            Ok(Ok(reply)) => Err(format!(
+                "the joint server at {to} answered {:?}: {}",
+                reply.code,
+                reply.text.as_str()
+            )),
+            Ok(Err(crate::client::ClientError::Timeout { .. })) => Err(format!(
+                "no answer from the joint server's control at {to} within {timeout:?}: check \
+                 daemon.robot.control, and that daemon.robot.key_file holds the joint server's \
+                 key if it has one (a refused command gets no answer)"
+            )),
+            Ok(Err(e)) => Err(format!("the joint server at {to}: {e}")),
+            Err(e) => Err(format!("the joint server at {to}: {e}")),
+        }
+    }
+
     fn prepare_load(
         &self,
         name: &str,
@@ -722,49 +772,43 @@ impl Supervisor {
                 if let (Waiting::Load(params), ReplyCode::Ok) = (&p.waiting, outcome.code) {
                     self.params = (**params).clone();
                 }
+                let (code, text) = match &p.waiting {
+                    Waiting::Reset(Ok(robot)) => {
+                        tracing::info!(robot = %robot, "reset-fault: forwarded to the robot");
+                        (outcome.code, format!("robot: {robot}; {}", outcome.message))
+                    }
+                    Waiting::Reset(Err(e)) => {
+                        tracing::warn!("reset-fault: {e}");
+                        (
+                            ReplyCode::Failed,
+                            format!(
+                                "the robot's faults were not cleared: {e}; {}",
+                                outcome.message
+                            ),
+                        )
+                    }
+                    _ => {
+                        self.robot_faults = outcome.robot_faults.bits();
+                        let note = crate::status::fault_note(self.robot_faults);
+                        (outcome.code, format!("{}{note}", outcome.message))
+                    }
+                };
                 if let Some((to, counter)) = p.to {
-                    send_reply(socket, to, counter, outcome.code, outcome.message).await;
+                    send_reply(socket, to, counter, code, &text).await;
                 }
             }
             LoopEvent::Status { id, report } => {
                 let Some(p) = self.take_pending(id) else {
                     return;
                 };
+                self.robot_faults = report.core.robot_faults;
                 let text = report.to_json(&self.gate.counters, self.checkpoints);
                 match p.waiting {
                     Waiting::Final => {
                         tracing::info!(status = %text, "final status");
                         self.final_status = Some(text);
                     }
-                    Waiting::Log => {
-                        if report.core.link == crate::controller::LinkState::Waiting {
-                            tracing::warn!(
-                                joint_state = %self.joint_state_addr,
-                                "no JointState from the robot yet, so no targets are sent: is the \
-                                 joint server sending its states here (rhythm sim --state-to)?"
-                            );
-                        }
-                        let now = (report.input, report.robot);
-                        if let Some((input, robot)) = self.last_loop_ports {
-                            for (port, before, after) in
-                                [("input", input, now.0), ("joint_state", robot, now.1)]
-                            {
-                                let refused = after.refused() - before.refused();
-                                if refused > 0 {
-                                    tracing::warn!(
-                                        port,
-                                        refused,
-                                        framing = after.framing - before.framing,
-                                        version = after.version - before.version,
-                                        value = after.value - before.value,
-                                        foreign = after.foreign - before.foreign,
-                                        "datagrams refused in the last 10 s"
-                                    );
-                                }
-                            }
-                        }
-                        self.last_loop_ports = Some(now);
-                    }
+                    Waiting::Log => self.watch.observe(&report, Instant::now()),
                     _ => {
                         if let Some((to, counter)) = p.to {
                             send_reply(socket, to, counter, ReplyCode::Ok, &text).await;
@@ -789,7 +833,10 @@ impl Supervisor {
                             return;
                         };
                         let (code, text) = match &p.waiting {
-                            Waiting::Save(name) => self.save(name, &primitive),
+                            Waiting::Save(name) => {
+                                let (code, text) = self.save(name, &primitive);
+                                (code, text + &crate::status::fault_note(self.robot_faults))
+                            }
                             _ => (ReplyCode::Ok, self.recognize(&primitive)),
                         };
                         if let Some((to, counter)) = p.to {

@@ -17,7 +17,8 @@
 //! **Value at a tick.** For each DOF: linear interpolation between the newest sample at or
 //! before the tick and the oldest after it (channels marked invalid in a sample are skipped);
 //! if none is after it, the newest is held while it is younger than `stale`; beyond that, or
-//! before a device's first sample, there is no demonstration.
+//! before a device's first sample, there is no demonstration. Values stay in the device's units;
+//! [`crate::range`] normalises them.
 
 use std::collections::VecDeque;
 
@@ -115,8 +116,6 @@ impl Device {
 struct DofRef {
     device: usize,
     channel: usize,
-    min: f64,
-    max: f64,
 }
 
 /// Counts of what happened to input samples that decoded.
@@ -198,8 +197,6 @@ impl Inputs {
             dofs.push(DofRef {
                 device: index,
                 channel: usize::from(d.channel),
-                min: d.min,
-                max: d.max,
             });
         }
         Self {
@@ -271,8 +268,8 @@ impl Inputs {
         self.counters.accepted += 1;
     }
 
-    /// The normalised demonstration at daemon time `t` into `out[..n_dof]`; marks `t` as
-    /// consumed (later samples before it count as late). Never allocates.
+    /// The demonstration at daemon time `t`, in the devices' units, into `out[..n_dof]`; marks
+    /// `t` as consumed (later samples before it count as late). Never allocates.
     pub fn sample_at(&mut self, t: u64, out: &mut [f64]) -> Presence {
         self.consumed = Some(t);
         let mut presence = Presence::Interpolated;
@@ -307,7 +304,7 @@ impl Inputs {
                 (Some(_), None) => return Presence::Stale,
                 (None, _) => return Presence::NoData,
             };
-            out[k] = 2.0 * (raw - dof.min) / (dof.max - dof.min) - 1.0;
+            out[k] = raw;
         }
         if presence == Presence::Held {
             self.counters.held += 1;
@@ -342,15 +339,15 @@ mod tests {
                     name: "x".into(),
                     device: 3,
                     channel: 0,
-                    min: 0.0,
-                    max: 100.0,
+                    min: None,
+                    max: None,
                 },
                 DofSource {
                     name: "y".into(),
                     device: 3,
                     channel: 1,
-                    min: -1.0,
-                    max: 1.0,
+                    min: None,
+                    max: None,
                 },
             ],
             buffer: 8,
@@ -377,12 +374,12 @@ mod tests {
             Presence::Interpolated
         );
         assert!(
-            (out[0] - 0.5).abs() < 1e-12 && (out[1] - 0.75).abs() < 1e-12,
+            (out[0] - 75.0).abs() < 1e-12 && (out[1] - 0.75).abs() < 1e-12,
             "{out:?}"
         );
         // After the newest: held while younger than stale (200 ms), then stale.
         assert_eq!(inputs.sample_at(epoch + 130 * MS, &mut out), Presence::Held);
-        assert_eq!(out, [1.0, 1.0]);
+        assert_eq!(out, [100.0, 1.0]);
         assert_eq!(
             inputs.sample_at(epoch + 231 * MS, &mut out),
             Presence::Stale
@@ -418,7 +415,7 @@ mod tests {
         inputs.push(20 * MS, &sample(3, 20 * MS, 100.0, 1.0));
         let mut out = [0.0; 2];
         inputs.sample_at(10 * MS, &mut out);
-        assert_eq!(out, [1.0, 0.0]); // y interpolated between 0 and 20 ms
+        assert_eq!(out, [100.0, 0.0]); // y interpolated between 0 and 20 ms
         for k in 4..40 {
             inputs.push(k * 10 * MS, &sample(k, k * 10 * MS, 0.0, 0.0));
         }

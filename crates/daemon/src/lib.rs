@@ -79,12 +79,14 @@ pub mod controller;
 pub mod daemon;
 pub mod input;
 pub mod mapping;
+pub mod range;
 pub mod record;
 pub mod rt;
 pub mod runtime;
 pub mod schedule;
 pub mod snapshot;
 pub mod status;
+pub mod watch;
 
 pub use config::{ConfigError, DaemonConfig};
 pub use controller::{Controller, TickRecord};

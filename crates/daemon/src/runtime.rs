@@ -13,6 +13,7 @@ use crossbeam_channel::{Receiver, Sender, TrySendError};
 use rhythm_learner::Learner;
 use rhythm_wire::{InputSample, JointState, MAX_DATAGRAM, Message, Mode, Modulation, Name};
 
+use crate::config::IpNet;
 use crate::controller::{Controller, Outcome, TickRecord};
 use crate::rt;
 use crate::schedule::{Schedule, Wake};
@@ -153,6 +154,7 @@ pub struct LoopShell {
     robot_addr: SocketAddr,
     input_counters: PortCounters,
     robot_counters: PortCounters,
+    input_allow: Vec<IpNet>,
     max_per_tick: usize,
     commands: Receiver<LoopCommand>,
     events: Sender<LoopEvent>,
@@ -178,6 +180,8 @@ pub struct ShellParts {
     pub robot: UdpSocket,
     /// Where targets go.
     pub robot_addr: SocketAddr,
+    /// Networks input samples are taken from; others are refused (counted as foreign).
+    pub input_allow: Vec<IpNet>,
     /// Datagram limit per socket per tick.
     pub max_per_tick: usize,
     /// Commands in.
@@ -204,6 +208,7 @@ impl LoopShell {
             robot_addr: parts.robot_addr,
             input_counters: PortCounters::default(),
             robot_counters: PortCounters::default(),
+            input_allow: parts.input_allow,
             max_per_tick: parts.max_per_tick,
             commands: parts.commands,
             events: parts.events,
@@ -287,6 +292,10 @@ impl LoopShell {
             match rt::recv_stamped(&self.input, &mut self.buf[..]) {
                 Ok(r) => {
                     self.input_counters.received += 1;
+                    if !self.input_allow.iter().any(|n| n.contains(r.from.ip())) {
+                        self.input_counters.foreign += 1;
+                        continue;
+                    }
                     match InputSample::decode(&self.buf[..r.len]) {
                         Ok(sample) => {
                             self.input_counters.accepted += 1;
@@ -327,6 +336,12 @@ impl LoopShell {
         }
     }
 
+    /// Answers command `id` with `outcome` and the robot's latched faults now.
+    fn done(&mut self, id: u64, mut outcome: Outcome) {
+        outcome.robot_faults = self.controller.robot_faults();
+        self.send(LoopEvent::Done { id, outcome });
+    }
+
     fn apply_commands(&mut self, now: u64) -> Flow {
         let mut flow = Flow::Continue;
         // A bounded number per tick: commands are rare; a flood waits in the channel.
@@ -340,15 +355,15 @@ impl LoopShell {
                     if outcome.checkpoint {
                         self.snapshot(None, Purpose::Checkpoint);
                     }
-                    self.send(LoopEvent::Done { id, outcome });
+                    self.done(id, outcome);
                 }
                 LoopCommand::Modulate { id, modulation } => {
                     let outcome = self.controller.modulate(&modulation);
-                    self.send(LoopEvent::Done { id, outcome });
+                    self.done(id, outcome);
                 }
                 LoopCommand::ResetFault { id } => {
                     let outcome = self.controller.reset_fault();
-                    self.send(LoopEvent::Done { id, outcome });
+                    self.done(id, outcome);
                 }
                 LoopCommand::Status { id } => {
                     let report = self.report(now);
@@ -367,14 +382,15 @@ impl LoopShell {
                         snapshots: old_snapshots,
                     });
                     self.snapshot(None, Purpose::Checkpoint);
-                    self.send(LoopEvent::Done {
+                    self.done(
                         id,
-                        outcome: Outcome {
+                        Outcome {
                             code: rhythm_wire::ReplyCode::Ok,
                             message: "loaded; replaying",
                             checkpoint: true,
+                            robot_faults: rhythm_wire::FaultFlags::empty(),
                         },
-                    });
+                    );
                 }
                 LoopCommand::ReturnSnapshot(s) => {
                     if s.fits(self.controller.learner()) && self.pool.len() < self.pool.capacity() {

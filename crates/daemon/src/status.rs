@@ -1,7 +1,7 @@
 //! What `rhythm ctl status` reports: the loop's timing histograms, the datagram counters of every
 //! port, the core's state, and the JSON they are printed as (at most one reply text, 1400 bytes).
 
-use rhythm_wire::{DecodeError, ErrorCategory};
+use rhythm_wire::{DecodeError, ErrorCategory, FaultFlags, StatusFlags};
 use serde_json::{Value, json};
 
 use crate::controller::{CoreStatus, mode_str};
@@ -176,6 +176,70 @@ pub struct LoopReport {
     pub uptime_ns: u64,
 }
 
+/// The names of the robot's status bits that are set (an undefined bit by its number).
+pub fn status_names(bits: u32) -> Vec<String> {
+    names(
+        bits,
+        &[
+            (StatusFlags::HOLDING.bits(), "HOLDING"),
+            (StatusFlags::EXTRAPOLATING.bits(), "EXTRAPOLATING"),
+            (StatusFlags::LIMIT_CLAMPED.bits(), "LIMIT_CLAMPED"),
+            (StatusFlags::TORQUE_SATURATED.bits(), "TORQUE_SATURATED"),
+            (StatusFlags::PUSH_ACTIVE.bits(), "PUSH_ACTIVE"),
+            (StatusFlags::AWAITING_TARGET.bits(), "AWAITING_TARGET"),
+        ],
+    )
+}
+
+/// The names of the robot's latched faults that are set (an undefined bit by its number).
+pub fn fault_names(bits: u32) -> Vec<String> {
+    names(
+        bits,
+        &[
+            (FaultFlags::WATCHDOG.bits(), "WATCHDOG"),
+            (FaultFlags::HARD_STOP.bits(), "HARD_STOP"),
+            (FaultFlags::CLOCK_SLIP.bits(), "CLOCK_SLIP"),
+        ],
+    )
+}
+
+fn names(bits: u32, table: &[(u32, &str)]) -> Vec<String> {
+    (0..32)
+        .map(|b| 1u32 << b)
+        .filter(|bit| bits & bit != 0)
+        .map(|bit| match table.iter().find(|(b, _)| *b == bit) {
+            Some((_, name)) => (*name).to_owned(),
+            None => format!("bit{}", bit.trailing_zeros()),
+        })
+        .collect()
+}
+
+/// What a reply adds while the robot reports latched faults: the arm does not follow, and how
+/// to clear them. Empty without a fault.
+pub fn fault_note(bits: u32) -> String {
+    if bits == 0 {
+        return String::new();
+    }
+    format!(
+        "; but the robot reports a latched fault ({}): it ignores the targets and the arm does \
+         not move until it is cleared with `rhythm ctl reset-fault`",
+        fault_names(bits).join(", ")
+    )
+}
+
+/// How a DOF's range is shown: [value at −1, value at +1] to 4 significant digits, null
+/// while a learned range settles.
+fn range(r: Option<(f64, f64)>) -> Value {
+    let sig = |x: f64| {
+        format!("{x:.3e}")
+            .parse::<f64>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .map_or(Value::Null, |x| json!(x))
+    };
+    r.map_or(Value::Null, |(lo, hi)| json!([sig(lo), sig(hi)]))
+}
+
 fn round(x: f64, digits: i32) -> Value {
     let scale = 10f64.powi(digits);
     let r = (x * scale).round() / scale;
@@ -202,11 +266,12 @@ impl LoopReport {
             "learning_error": c.learning_error[..c.n_dof].iter().map(|&e| round(e, 4)).collect::<Vec<_>>(),
             "g": c.g[..c.n_dof].iter().map(|&g| round(g, 3)).collect::<Vec<_>>(),
             "r": c.r[..c.n_dof].iter().map(|&r| round(r, 3)).collect::<Vec<_>>(),
+            "range": c.range[..c.n_dof].iter().map(|&r| range(r)).collect::<Vec<_>>(),
             "demo": c.presence.as_str(),
             "input_age_ms": ms(c.input_age_ns),
             "robot": {
                 "link": c.link.as_str(), "age_ms": ms(c.joint_state_age_ns),
-                "status": c.robot_status, "faults": c.robot_faults,
+                "status": status_names(c.robot_status), "faults": fault_names(c.robot_faults),
             },
             "loop": {
                 "ticks": self.timing.ticks, "overruns": self.timing.overruns,
@@ -217,7 +282,9 @@ impl LoopReport {
             "learner": {
                 "ticks": counters.learner_ticks, "learned": counters.learned_ticks,
                 "catch_up": counters.catch_up_ticks, "dropped": counters.dropped_ticks,
-                "rejected": counters.rejected_samples,
+                "rejected": counters.rejected_samples, "settling": counters.settling_ticks,
+                "why": {"nan": counters.rejected_not_finite, "range": counters.rejected_beyond_range,
+                        "learner": counters.rejected_by_learner},
             },
             "targets": {
                 "sent": counters.targets, "limit_clamps": counters.limit_clamps,
@@ -230,6 +297,7 @@ impl LoopReport {
             "input": {
                 "held": c.input.held, "dup": c.input.duplicates, "late": c.input.late,
                 "unknown": c.input.unknown_device, "restarts": c.input.restarts,
+                "foreign": self.input.foreign,
             },
             "ports": {
                 "input": self.input.json(), "joint_state": self.robot.json(),
@@ -247,7 +315,7 @@ impl LoopReport {
 fn fit(mut value: Value) -> String {
     let mut text = value.to_string();
     for section in [
-        "input", "tracking", "learner", "targets", "record", "robot", "ports",
+        "input", "tracking", "learner", "targets", "record", "ports", "robot",
     ] {
         if text.len() <= rhythm_wire::TEXT_CAPACITY {
             break;
@@ -268,7 +336,7 @@ mod tests {
     use crate::controller::{Counters, LinkState};
     use crate::input::{InputCounters, Presence};
 
-    fn report(big: u64, second: u64, bits: u32) -> LoopReport {
+    fn report(n_dof: usize, big: u64, second: u64, bits: (u32, u32)) -> LoopReport {
         let pct = Percentiles {
             count: big,
             p50: second,
@@ -279,8 +347,8 @@ mod tests {
         };
         let core = CoreStatus {
             mode: rhythm_wire::Mode::Replay,
-            n_dof: MAX_DOF,
-            n_clocks: MAX_DOF,
+            n_dof,
+            n_clocks: n_dof,
             omega: [123.4567; MAX_DOF],
             locked: [false; MAX_DOF],
             learning_error: [0.123_456; MAX_DOF],
@@ -290,15 +358,20 @@ mod tests {
             input_age_ns: Some(big),
             link: LinkState::Waiting,
             joint_state_age_ns: Some(big),
-            robot_status: bits,
-            robot_faults: bits,
+            robot_status: bits.0,
+            robot_faults: bits.1,
             learned: true,
+            range: [Some((-32768.0, 32767.0)); MAX_DOF],
             counters: Counters {
                 learner_ticks: big,
                 catch_up_ticks: big,
                 dropped_ticks: big,
                 learned_ticks: big,
                 rejected_samples: big,
+                rejected_not_finite: big,
+                rejected_beyond_range: big,
+                rejected_by_learner: big,
+                settling_ticks: big,
                 targets: big,
                 limit_clamps: big,
                 ik_unconverged: big,
@@ -361,10 +434,12 @@ mod tests {
 
     #[test]
     fn the_largest_status_fits_one_reply() {
-        // Eight DOF, nine-digit counters (115 days at 100 Hz), durations of a second, every
-        // defined status and fault bit.
+        // Two DOF (the default task space), nine-digit counters (115 days at 100 Hz) in every
+        // field, durations of a second, every defined status and fault bit: everything fits
+        // but the input section's details.
         let big = 999_999_999u64;
-        let text = report(big, 999_999_999, 63).to_json(&PortCounters::default(), big);
+        let all = (StatusFlags::ALL.bits(), FaultFlags::ALL.bits());
+        let text = report(2, big, 999_999_999, all).to_json(&PortCounters::default(), big);
         assert!(
             text.len() <= rhythm_wire::TEXT_CAPACITY,
             "{} bytes: {text}",
@@ -372,10 +447,29 @@ mod tests {
         );
         let v: Value = serde_json::from_str(&text).unwrap();
         assert_eq!(v["mode"], "replay");
+        assert_eq!(v["robot"]["faults"][2], "CLOCK_SLIP");
+        assert_eq!(v["robot"]["status"][5], "AWAITING_TARGET");
+        assert_eq!(v["range"][1], json!([-32770.0, 32770.0]));
+        assert_eq!(v["learner"]["why"]["range"], big);
+        assert_eq!(v["tracking"]["hand_mm"][0], 1000.0);
+        assert!(v["input"].is_null() && v["truncated"] == true, "{text}");
+        // With ordinary counters, everything.
+        let text = report(3, 99_999, 999_999_999, all).to_json(&PortCounters::default(), 99_999);
+        let v: Value = serde_json::from_str(&text).unwrap();
+        assert!(
+            v.get("truncated").is_none() && v["input"]["foreign"] == 99_999,
+            "{text}"
+        );
+        // Eight DOF: the least essential details give way, never the robot's faults.
+        let text = report(MAX_DOF, big, 999_999_999, all).to_json(&PortCounters::default(), big);
+        assert!(text.len() <= rhythm_wire::TEXT_CAPACITY, "{text}");
+        let v: Value = serde_json::from_str(&text).unwrap();
         assert_eq!(v["omega"].as_array().unwrap().len(), MAX_DOF);
-        assert!(v.get("truncated").is_none() && v["input"]["late"] == big);
+        assert_eq!(v["robot"]["faults"][0], "WATCHDOG");
+        assert_eq!(v["range"].as_array().unwrap().len(), MAX_DOF);
         // Absurd figures still fit: the details give way to the essentials.
-        let text = report(u64::MAX, u64::MAX, u32::MAX).to_json(&PortCounters::default(), u64::MAX);
+        let text = report(MAX_DOF, u64::MAX, u64::MAX, (u32::MAX, u32::MAX))
+            .to_json(&PortCounters::default(), u64::MAX);
         assert!(
             text.len() <= rhythm_wire::TEXT_CAPACITY,
             "{} bytes: {text}",

@@ -87,6 +87,7 @@ fn ten_thousand_wake_ups_allocate_nothing() {
         input: input.try_clone().unwrap(),
         robot: robot_link.try_clone().unwrap(),
         robot_addr: robot.local_addr().unwrap(),
+        input_allow: rhythm_daemon::DaemonConfig::default().input_allowlist(),
         max_per_tick: 256,
         commands: command_rx,
         events: event_tx,

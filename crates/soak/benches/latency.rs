@@ -109,6 +109,7 @@ impl Path {
             input,
             robot: robot_side,
             robot_addr: addr(&robot),
+            input_allow: config.input_allowlist(),
             max_per_tick: config.net.max_datagrams_per_tick,
             commands: command_rx,
             events: event_tx,

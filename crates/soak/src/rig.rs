@@ -80,8 +80,8 @@ pub fn figure8_daemon(base: &DaemonConfig, ports: Ports, store: PathBuf) -> Daem
         name: name.to_owned(),
         device: 1,
         channel,
-        min,
-        max,
+        min: Some(min),
+        max: Some(max),
     };
     d.input.dofs = vec![dof("x", 0, X_RANGE), dof("y", 1, Y_RANGE)];
     d.mapping.space = Space::Task;

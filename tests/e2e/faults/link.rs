@@ -9,7 +9,7 @@
 
 use super::{Run, no_jump, port, recording, sim_clamps};
 use rhythm_soak::rig::{self, loopback};
-use rhythm_wire::{Command, FaultFlags};
+use rhythm_wire::{Command, Mode, ReplyCode};
 use serde_json::Value;
 use std::net::{SocketAddr, UdpSocket};
 use std::sync::Arc;
@@ -81,14 +81,15 @@ impl Drop for Relay {
 
 fn watchdog(status: &Value) -> bool {
     status["robot"]["faults"]
-        .as_u64()
-        .is_some_and(|f| f & u64::from(FaultFlags::WATCHDOG.bits()) != 0)
+        .as_array()
+        .is_some_and(|f| f.iter().any(|n| n == "WATCHDOG"))
 }
 
 /// After a fault of the robot link: the joint server latched WATCHDOG and the daemon restarted
-/// its targets from the measured posture; `ResetFault` at the joint server lets the arm follow
-/// again, and nothing anywhere was clamped at a limit.
-fn recovers(run: &Run, resyncs_before: u64) {
+/// its targets from the measured posture; `ResetFault` (at the joint server, or `via_daemon`
+/// through the daemon, which forwards it and says in every reply meanwhile that the robot is
+/// faulted) lets the arm follow again, and nothing anywhere was clamped at a limit.
+fn recovers(run: &Run, resyncs_before: u64, via_daemon: bool) {
     let back = run.wait(Duration::from_secs(5), "the link back, faulted", |s| {
         rig::link_up(s) && watchdog(s)
     });
@@ -100,8 +101,28 @@ fn recovers(run: &Run, resyncs_before: u64) {
     // While faulted the joint server ignores the targets, which hold the measured posture.
     let faulted = run.sim_status();
     assert!(faulted["targets"]["ignored_faulted"].as_u64().unwrap() > 0);
-    let reset = run.control.ask(run.control.sim, Command::ResetFault);
-    assert!(matches!(reset, Some((rhythm_wire::ReplyCode::Ok, _))));
+    if via_daemon {
+        let (code, text) = run
+            .control
+            .ask(run.control.daemon, Command::SetMode(Mode::Replay))
+            .expect("an answer");
+        assert_eq!(code, ReplyCode::Ok);
+        assert!(
+            text.contains("WATCHDOG") && text.contains("rhythm ctl reset-fault"),
+            "{text}"
+        );
+        let (code, text) = run
+            .control
+            .ask(run.control.daemon, Command::ResetFault)
+            .expect("an answer");
+        assert!(
+            code == ReplyCode::Ok && text.contains("robot: cleared") && text.contains("WATCHDOG"),
+            "{code:?} {text}"
+        );
+    } else {
+        let reset = run.control.ask(run.control.sim, Command::ResetFault);
+        assert!(matches!(reset, Some((ReplyCode::Ok, _))));
+    }
     run.wait(Duration::from_secs(5), "the fault reset", |s| !watchdog(s));
     std::thread::sleep(Duration::from_secs(1));
     let following = run.sim_status();
@@ -149,7 +170,7 @@ fn the_robot_link_cut_for_a_second_and_restored() {
     assert!(relay.dropped.load(Ordering::Relaxed) > 50);
     assert_eq!(still["targets"]["limit_clamps"], 0, "{still}");
 
-    recovers(&run, before["targets"]["resyncs"].as_u64().unwrap());
+    recovers(&run, before["targets"]["resyncs"].as_u64().unwrap(), false);
     drop(feeder);
     run.shutdown();
     // The targets stopped while the link was lost and restarted from where the arm stood.
@@ -188,7 +209,14 @@ fn the_daemon_killed_and_resumed_drives_the_arm_on_from_where_it_stands() {
         "resumed at Ω {omega}, saved {saved}"
     );
     run.slow_down(omega);
-    recovers(&run, 0);
+    recovers(&run, 0, true);
+    // At start the resumed daemon found the robot faulted, and said so and how to clear it.
+    let log = std::fs::read_to_string(run.path().join("daemon.log")).unwrap();
+    assert!(
+        log.contains("robot link up: the robot reports a latched fault")
+            && log.contains("WATCHDOG"),
+        "{log}"
+    );
     run.shutdown();
     // The resumed daemon's first target was one step from the arm's posture, and none jumped.
     let ticks = recording(&run, "resumed.mcap");

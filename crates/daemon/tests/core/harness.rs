@@ -31,10 +31,10 @@ pub fn figure8(t: f64) -> [f64; 2] {
 /// The default configuration with the feeder's pixel ranges.
 pub fn config() -> DaemonConfig {
     let mut c = DaemonConfig::default();
-    c.input.dofs[0].min = 560.0;
-    c.input.dofs[0].max = 1360.0;
-    c.input.dofs[1].min = 290.0;
-    c.input.dofs[1].max = 790.0;
+    c.input.dofs[0].min = Some(560.0);
+    c.input.dofs[0].max = Some(1360.0);
+    c.input.dofs[1].min = Some(290.0);
+    c.input.dofs[1].max = Some(790.0);
     c
 }
 

@@ -6,3 +6,4 @@ mod harness;
 mod pauses;
 mod stale;
 mod switches;
+mod units;

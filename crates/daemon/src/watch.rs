@@ -1,0 +1,172 @@
+//! What the daemon tells its log about the loop's figures, looked at every second: the robot's
+//! state when the link comes up and whenever its latched faults change, demonstration ticks
+//! refused by reason with the fix, datagrams refused at the ports, and a robot that never
+//! answered. Repeated conditions are logged at most once per interval, with the counts since
+//! the last line.
+
+use std::net::SocketAddr;
+use std::time::{Duration, Instant};
+
+use crate::control::RateLimit;
+use crate::controller::{Counters, LinkState};
+use crate::status::{LoopReport, PortCounters, fault_names, status_names};
+
+/// One line per condition per this interval at most.
+const INTERVAL: Duration = Duration::from_secs(10);
+
+/// The log's memory of the previous look.
+#[derive(Debug)]
+pub struct Watch {
+    names: Vec<String>,
+    joint_state: SocketAddr,
+    link: LinkState,
+    faults: u32,
+    ports: Option<(PortCounters, PortCounters)>,
+    ports_limit: RateLimit,
+    learner: Counters,
+    learner_limit: RateLimit,
+    waiting_limit: RateLimit,
+}
+
+impl Watch {
+    /// A watch of a daemon with DOF `names` whose joint states arrive at `joint_state`.
+    pub fn new(names: Vec<String>, joint_state: SocketAddr) -> Self {
+        Self {
+            names,
+            joint_state,
+            link: LinkState::Waiting,
+            faults: 0,
+            ports: None,
+            ports_limit: RateLimit::new(INTERVAL),
+            learner: Counters::default(),
+            learner_limit: RateLimit::new(INTERVAL),
+            waiting_limit: RateLimit::new(INTERVAL),
+        }
+    }
+
+    /// Looks at one status report, taken at `now`.
+    pub fn observe(&mut self, report: &LoopReport, now: Instant) {
+        self.robot(report, now);
+        self.rejections(report, now);
+        self.refusals(report, now);
+    }
+
+    fn robot(&mut self, report: &LoopReport, now: Instant) {
+        let core = &report.core;
+        let faults = core.robot_faults;
+        if core.link == LinkState::Waiting {
+            if self.waiting_limit.allow(now).is_some() {
+                tracing::warn!(
+                    joint_state = %self.joint_state,
+                    "no JointState from the robot yet, so no targets are sent: is the joint \
+                     server sending its states here (rhythm sim --state-to)?"
+                );
+            }
+        } else if self.link == LinkState::Waiting {
+            let status = status_names(core.robot_status).join(", ");
+            if faults != 0 {
+                tracing::warn!(
+                    faults = %fault_names(faults).join(", "), %status,
+                    "robot link up: the robot reports a latched fault and ignores targets; clear \
+                     it with `rhythm ctl reset-fault` (forwarded to daemon.robot.control)"
+                );
+            } else {
+                tracing::info!(%status, "robot link up: targets start from the measured posture");
+            }
+        } else if faults != self.faults {
+            if faults != 0 {
+                tracing::warn!(
+                    faults = %fault_names(faults).join(", "),
+                    "the robot latched a fault and ignores targets: the arm does not move until \
+                     `rhythm ctl reset-fault`"
+                );
+            } else {
+                tracing::info!("the robot's faults are cleared: the arm follows again");
+            }
+        }
+        self.link = core.link;
+        self.faults = faults;
+    }
+
+    fn rejections(&mut self, report: &LoopReport, now: Instant) {
+        let (c, before) = (&report.core.counters, &self.learner);
+        if c.rejected_samples == before.rejected_samples {
+            return;
+        }
+        if self.learner_limit.allow(now).is_none() {
+            return;
+        }
+        let beyond = c
+            .rejected_beyond_range
+            .saturating_sub(before.rejected_beyond_range);
+        let not_finite = c
+            .rejected_not_finite
+            .saturating_sub(before.rejected_not_finite);
+        let by_learner = c
+            .rejected_by_learner
+            .saturating_sub(before.rejected_by_learner);
+        let ranges = self
+            .names
+            .iter()
+            .zip(&report.core.range)
+            .map(|(name, r)| match r {
+                Some((lo, hi)) => format!("{name} [{lo:.4}, {hi:.4}]"),
+                None => format!("{name} settling"),
+            })
+            .collect::<Vec<_>>()
+            .join(", ");
+        if beyond > 0 {
+            tracing::warn!(
+                ticks = beyond, %ranges,
+                "demonstration refused: a value lies beyond ten times its DOF's range from the \
+                 centre. Fix: remove `min` and `max` from `daemon.input.dofs` to learn each range \
+                 from the demonstration, or set them to the channel's extent in its own units"
+            );
+        }
+        if not_finite > 0 {
+            tracing::warn!(
+                ticks = not_finite,
+                "demonstration refused: a channel's value is not a finite number. Fix the \
+                 feeder or its device: every channel a DOF reads must carry a number"
+            );
+        }
+        if by_learner > 0 {
+            tracing::warn!(
+                ticks = by_learner,
+                "demonstration refused by the learner (see `rhythm ctl status`: learner.why)"
+            );
+        }
+        self.learner = *c;
+    }
+
+    fn refusals(&mut self, report: &LoopReport, now: Instant) {
+        let current = (report.input, report.robot);
+        let Some((input, robot)) = self.ports else {
+            self.ports = Some(current);
+            return;
+        };
+        let refused = current.0.refused() + current.1.refused() - input.refused() - robot.refused();
+        if refused == 0 || self.ports_limit.allow(now).is_none() {
+            return;
+        }
+        for (port, before, after) in [
+            ("input", input, current.0),
+            ("joint_state", robot, current.1),
+        ] {
+            let refused = after.refused() - before.refused();
+            if refused > 0 {
+                tracing::warn!(
+                    port,
+                    refused,
+                    framing = after.framing - before.framing,
+                    version = after.version - before.version,
+                    value = after.value - before.value,
+                    foreign = after.foreign - before.foreign,
+                    "datagrams refused since the last report (foreign: from a source not in \
+                     daemon.input.allow, or not the robot)"
+                );
+            }
+        }
+        self.ports = Some(current);
+    }
+}

@@ -4,6 +4,7 @@ mod daemon;
 mod faults;
 mod feed_cli;
 mod learn_cli;
+mod live;
 mod plot_cli;
 mod sim_cli;
 mod support;

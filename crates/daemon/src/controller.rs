@@ -28,7 +28,9 @@
 
 use rhythm_learner::{Learner, Mode as LearnerMode};
 use rhythm_robot::{JOINT_COUNT, RobotModel, TargetShaper};
-use rhythm_wire::{FaultFlags, InputSample, JointState, JointTargets, Mode, Modulation, ReplyCode};
+use rhythm_wire::{
+    FaultFlags, InputSample, JointState, JointTargets, Mode, Modulation, ReplyCode, StatusFlags,
+};
 
 use crate::config::{DaemonConfig, MAX_DOF};
 use crate::input::{Inputs, Presence};
@@ -905,6 +907,12 @@ impl Controller {
             };
         }
         s
+    }
+
+    /// The robot's status bits from its newest state.
+    pub fn robot_status(&self) -> StatusFlags {
+        self.joint_state
+            .map_or(StatusFlags::empty(), |(_, s)| s.status)
     }
 
     /// Whether the robot reports a latched fault.

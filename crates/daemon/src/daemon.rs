@@ -858,6 +858,14 @@ impl Supervisor {
                     send_reply(socket, to, counter, ReplyCode::Failed, "busy: try again").await;
                 }
             }
+            LoopEvent::Robot {
+                link,
+                status,
+                faults,
+            } => {
+                self.robot_faults = faults;
+                self.watch.robot(link, status, faults);
+            }
             LoopEvent::Replaced { learner, snapshots } => drop((learner, snapshots)),
             LoopEvent::Discard(snapshot) => drop(snapshot),
             LoopEvent::Stopped => {}

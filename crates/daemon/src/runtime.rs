@@ -130,6 +130,15 @@ pub enum LoopEvent {
     },
     /// A returned buffer that no longer fits the learner, to be dropped off the loop.
     Discard(Snapshot),
+    /// The robot link came up or went, or the robot's latched faults changed.
+    Robot {
+        /// The link now.
+        link: crate::controller::LinkState,
+        /// The robot's status bits in its newest state.
+        status: u32,
+        /// Its latched faults.
+        faults: u32,
+    },
     /// The loop has stopped.
     Stopped,
 }
@@ -165,6 +174,8 @@ pub struct LoopShell {
     buf: Box<[u8; MAX_DATAGRAM]>,
     scratch: Box<TickRecord>,
     started: Option<u64>,
+    /// The robot's link and faults as last told to the I/O side.
+    robot_told: (crate::controller::LinkState, u32),
     fifo: bool,
     kernel_timestamps: bool,
 }
@@ -219,6 +230,7 @@ impl LoopShell {
             buf: Box::new([0; MAX_DATAGRAM]),
             scratch: Box::default(),
             started: None,
+            robot_told: (crate::controller::LinkState::Waiting, 0),
             fifo: false,
             kernel_timestamps: parts.kernel_timestamps,
         }
@@ -261,6 +273,24 @@ impl LoopShell {
         }
         if out.checkpoint {
             self.snapshot(None, Purpose::Checkpoint);
+        }
+        let robot = (
+            self.controller.link(),
+            self.controller.robot_faults().bits(),
+        );
+        if robot != self.robot_told {
+            let status = self.controller.robot_status().bits();
+            if self
+                .events
+                .try_send(LoopEvent::Robot {
+                    link: robot.0,
+                    status,
+                    faults: robot.1,
+                })
+                .is_ok()
+            {
+                self.robot_told = robot;
+            }
         }
         if flow == Flow::Stop {
             self.snapshot(None, Purpose::Shutdown);

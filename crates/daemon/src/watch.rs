@@ -1,7 +1,7 @@
-//! What the daemon tells its log about the loop's figures, looked at every second: the robot's
-//! state when the link comes up and whenever its latched faults change, demonstration ticks
-//! refused by reason with the fix, datagrams refused at the ports, and a robot that never
-//! answered. Repeated conditions are logged at most once per interval, with the counts since
+//! What the daemon tells its log about the loop: the robot's state when the link comes up or
+//! goes and whenever its latched faults change (as the loop reports it), and, looked at every
+//! second in the status figures, demonstration ticks refused by reason with the fix, datagrams
+//! refused at the ports, and a robot that never answered. Repeated conditions are logged at most once per interval, with the counts since
 //! the last line.
 
 use std::net::SocketAddr;
@@ -46,45 +46,51 @@ impl Watch {
 
     /// Looks at one status report, taken at `now`.
     pub fn observe(&mut self, report: &LoopReport, now: Instant) {
-        self.robot(report, now);
+        self.waiting(report, now);
         self.rejections(report, now);
         self.refusals(report, now);
     }
 
-    fn robot(&mut self, report: &LoopReport, now: Instant) {
-        let core = &report.core;
-        let faults = core.robot_faults;
-        if core.link == LinkState::Waiting {
-            if self.waiting_limit.allow(now).is_some() {
-                tracing::warn!(
-                    joint_state = %self.joint_state,
-                    "no JointState from the robot yet, so no targets are sent: is the joint \
-                     server sending its states here (rhythm sim --state-to)?"
-                );
-            }
-        } else if self.link == LinkState::Waiting {
-            let status = status_names(core.robot_status).join(", ");
-            if faults != 0 {
-                tracing::warn!(
-                    faults = %fault_names(faults).join(", "), %status,
-                    "robot link up: the robot reports a latched fault and ignores targets; clear \
-                     it with `rhythm ctl reset-fault` (forwarded to daemon.robot.control)"
-                );
-            } else {
-                tracing::info!(%status, "robot link up: targets start from the measured posture");
-            }
-        } else if faults != self.faults {
-            if faults != 0 {
-                tracing::warn!(
-                    faults = %fault_names(faults).join(", "),
-                    "the robot latched a fault and ignores targets: the arm does not move until \
-                     `rhythm ctl reset-fault`"
-                );
-            } else {
-                tracing::info!("the robot's faults are cleared: the arm follows again");
-            }
+    /// A robot that never answered: no targets are sent.
+    fn waiting(&mut self, report: &LoopReport, now: Instant) {
+        if report.core.link == LinkState::Waiting && self.waiting_limit.allow(now).is_some() {
+            tracing::warn!(
+                joint_state = %self.joint_state,
+                "no JointState from the robot yet, so no targets are sent: is the joint server \
+                 sending its states here (rhythm sim --state-to)?"
+            );
         }
-        self.link = core.link;
+    }
+
+    /// The robot link came up or went, or the robot's faults changed: the robot's state, said
+    /// when it happens (before any target reaches a robot that comes up faulted).
+    pub fn robot(&mut self, link: LinkState, status: u32, faults: u32) {
+        let status = status_names(status).join(", ");
+        let names = fault_names(faults).join(", ");
+        match link {
+            LinkState::Up if self.link != LinkState::Up && faults != 0 => tracing::warn!(
+                faults = %names, %status,
+                "robot link up: the robot reports a latched fault and ignores targets; clear it \
+                 with `rhythm ctl reset-fault` (forwarded to daemon.robot.control)"
+            ),
+            LinkState::Up if self.link != LinkState::Up => {
+                tracing::info!(%status, "robot link up: targets start from the measured posture")
+            }
+            LinkState::Lost => tracing::warn!(
+                "robot link lost: no JointState within daemon.robot.timeout_ms; the targets \
+                 restart from the measured posture when it comes back"
+            ),
+            _ if faults != 0 => tracing::warn!(
+                faults = %names, %status,
+                "the robot latched a fault and ignores targets: the arm does not move until \
+                 `rhythm ctl reset-fault`"
+            ),
+            _ if self.faults != 0 => {
+                tracing::info!(%status, "the robot's faults are cleared: the arm follows again")
+            }
+            _ => {}
+        }
+        self.link = link;
         self.faults = faults;
     }
 

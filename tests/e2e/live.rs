@@ -1,0 +1,280 @@
+//! The live path as a new user meets it: `rhythm sim`, `rhythm daemon` with nothing but its
+//! ports configured, and `rhythm feed synth` in pixels; a range that does not fit the units,
+//! logged and counted; who may command and feed the daemon; and `rhythm demo`'s modulation check.
+
+use crate::support::rhythm;
+use rhythm_wire::InputSample;
+use serde_json::Value;
+use std::fs::File;
+use std::net::UdpSocket;
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// A child process, killed if the test ends early.
+struct Proc(Child);
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// `rhythm ARGS` in `dir`, its stderr to `dir/LOG` (with RUST_LOG=warn).
+fn spawn(dir: &Path, log: &str, args: &[&str]) -> Proc {
+    let child = Command::new(env!("CARGO_BIN_EXE_rhythm"))
+        .args(args)
+        .current_dir(dir)
+        .env("RUST_LOG", "warn")
+        .stdout(Stdio::null())
+        .stderr(File::create(dir.join(log)).unwrap())
+        .spawn()
+        .expect("the rhythm binary runs");
+    Proc(child)
+}
+
+/// Four ports that were free a moment ago.
+fn free_ports() -> [u16; 4] {
+    rhythm_soak::rig::free_ports::<4>().unwrap()
+}
+
+/// A configuration of nothing but the daemon's ports, its store, and `extra`.
+fn write_config(dir: &Path, [input, control, state, robot]: [u16; 4], extra: &str) {
+    let text = format!(
+        r#"
+[daemon.net]
+input = "127.0.0.1:{input}"
+control = "127.0.0.1:{control}"
+joint_state = "127.0.0.1:{state}"
+robot = "127.0.0.1:{robot}"
+
+[daemon.store]
+dir = "store"
+{extra}
+"#
+    );
+    std::fs::write(dir.join("rhythm.toml"), text).unwrap();
+}
+
+fn status(dir: &Path) -> Option<Value> {
+    let out = rhythm(dir, &["ctl", "--config", "rhythm.toml", "status"]);
+    out.status
+        .success()
+        .then(|| serde_json::from_slice(&out.stdout).ok())
+        .flatten()
+}
+
+/// Polls status every 200 ms until `ready` holds; fails after `limit` naming `what`.
+fn wait_for(dir: &Path, limit: Duration, what: &str, ready: impl Fn(&Value) -> bool) -> Value {
+    let start = Instant::now();
+    loop {
+        let s = status(dir);
+        if let Some(s) = &s
+            && ready(s)
+        {
+            return s.clone();
+        }
+        assert!(
+            start.elapsed() < limit,
+            "waited {limit:?} for {what}; last status {s:?}; daemon log: {}",
+            std::fs::read_to_string(dir.join("daemon.log")).unwrap_or_default()
+        );
+        std::thread::sleep(Duration::from_millis(200));
+    }
+}
+
+/// `rhythm sim` on `robot`, states to `state`; `rhythm daemon --config rhythm.toml`; and a
+/// figure-8 of ±150 px from `rhythm feed synth` into `input`.
+fn start(dir: &Path, [input, _, state, robot]: [u16; 4]) -> [Proc; 3] {
+    let listen = format!("127.0.0.1:{robot}");
+    let state_to = format!("127.0.0.1:{state}");
+    let sim = spawn(
+        dir,
+        "sim.log",
+        &["sim", "--listen", &listen, "--state-to", &state_to],
+    );
+    let daemon = spawn(dir, "daemon.log", &["daemon", "--config", "rhythm.toml"]);
+    let to = format!("127.0.0.1:{input}");
+    let feed = spawn(
+        dir,
+        "feed.log",
+        &["feed", "--to", &to, "synth", "figure8", "--seed", "5"],
+    );
+    [sim, daemon, feed]
+}
+
+fn count(s: &Value, path: &[&str]) -> u64 {
+    path.iter()
+        .fold(s, |v, k| &v[*k])
+        .as_u64()
+        .unwrap_or_else(|| panic!("{path:?} in {s}"))
+}
+
+#[test]
+fn the_default_configuration_learns_a_demonstration_in_pixels() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let ports = free_ports();
+    write_config(d, ports, "");
+    let _procs = start(d, ports);
+    let learned = wait_for(d, Duration::from_secs(60), "the clocks to lock", |s| {
+        s["locked"]
+            .as_array()
+            .is_some_and(|a| !a.is_empty() && a.iter().all(|l| l == true))
+            && s["learner"]["learned"].as_u64() > Some(200)
+            && s["robot"]["link"] == "up"
+    });
+    assert_eq!(count(&learned, &["learner", "rejected"]), 0, "{learned}");
+    // Each range was learned from the pixels: the synth's figure-8 of ±150 px by ±75 px
+    // (± 10 %) about 0 spans half of the normalised range, so the ranges are about ±300 px
+    // and ±150 px.
+    let ranges = learned["range"].as_array().unwrap();
+    for (r, half) in ranges.iter().zip([300.0, 150.0]) {
+        let (lo, hi) = (r[0].as_f64().unwrap(), r[1].as_f64().unwrap());
+        assert!(
+            (0.5 * (hi - lo) / half - 1.0).abs() < 0.2 && (0.5 * (lo + hi)).abs() < 0.1 * half,
+            "range {r} in {learned}"
+        );
+    }
+    assert!(count(&learned, &["learner", "settling"]) > 0, "{learned}");
+    // The robot's state by name.
+    assert!(learned["robot"]["faults"].as_array().unwrap().is_empty());
+    assert!(learned["robot"]["status"].is_array(), "{learned}");
+}
+
+#[test]
+fn a_range_that_does_not_fit_the_units_is_counted_and_logged_with_the_fix() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let ports = free_ports();
+    write_config(
+        d,
+        ports,
+        r#"
+[daemon.input]
+dofs = [
+    { name = "x", device = 1, channel = 0, min = -1.0, max = 1.0 },
+    { name = "y", device = 1, channel = 1, min = -1.0, max = 1.0 },
+]
+"#,
+    );
+    let _procs = start(d, ports);
+    let s = wait_for(d, Duration::from_secs(30), "refused ticks", |s| {
+        s["learner"]["why"]["range"].as_u64() > Some(100)
+    });
+    assert_eq!(count(&s, &["learner", "learned"]), 0, "{s}");
+    assert_eq!(
+        count(&s, &["learner", "rejected"]),
+        count(&s, &["learner", "why", "range"]) + count(&s, &["learner", "why", "nan"])
+    );
+    // The log says why and what to do, within a few seconds (it looks every second).
+    let start = Instant::now();
+    loop {
+        let log = std::fs::read_to_string(d.join("daemon.log")).unwrap();
+        if log.contains("demonstration refused") {
+            assert!(log.contains("remove `min` and `max`"), "{log}");
+            break;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(10),
+            "no log line: {log}"
+        );
+        std::thread::sleep(Duration::from_millis(200));
+    }
+}
+
+#[test]
+fn a_control_port_beyond_loopback_needs_a_key_or_an_explicit_opt_out() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let ports = free_ports();
+    write_config(d, ports, "");
+    let exposed = format!("daemon.net.control=\"0.0.0.0:{}\"", ports[1]);
+    let args = [
+        "daemon",
+        "--config",
+        "rhythm.toml",
+        "--set",
+        &exposed,
+        "--set",
+        "daemon.control.allow=[\"0.0.0.0/0\"]",
+    ];
+    let out = rhythm(d, &args);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("daemon.control.key_file") && err.contains("daemon.control.insecure = true"),
+        "{err}"
+    );
+    // With the opt-out it starts (and answers on loopback, which 0.0.0.0 includes).
+    let mut insecure = args.to_vec();
+    insecure.extend(["--set", "daemon.control.insecure=true"]);
+    let _daemon = spawn(d, "daemon.log", &insecure);
+    wait_for(d, Duration::from_secs(15), "the daemon to answer", |_| true);
+}
+
+#[test]
+fn input_from_a_source_not_allowed_is_refused_and_counted() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let ports = free_ports();
+    write_config(d, ports, "[daemon.input]\nallow = [\"10.0.0.0/8\"]\n");
+    let _daemon = spawn(d, "daemon.log", &["daemon", "--config", "rhythm.toml"]);
+    wait_for(d, Duration::from_secs(15), "the daemon to answer", |_| true);
+    let socket = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let mut buf = [0u8; rhythm_wire::MAX_DATAGRAM];
+    for k in 1..=50u64 {
+        let sample = InputSample::new(1, k, k * 10_000_000, &[10.0, 20.0]).unwrap();
+        let n = rhythm_wire::Message::encode(&sample, &mut buf).unwrap();
+        socket.send_to(&buf[..n], ("127.0.0.1", ports[0])).unwrap();
+    }
+    let s = wait_for(d, Duration::from_secs(10), "the samples refused", |s| {
+        s["input"]["foreign"].as_u64() == Some(50)
+    });
+    let input = &s["ports"]["input"];
+    assert_eq!((input[0].as_u64(), input[1].as_u64()), (Some(50), Some(0)));
+    assert_eq!(s["demo"], "none", "{s}");
+}
+
+#[test]
+fn the_demo_lands_its_modulations_at_the_hand_as_asked() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let out = rhythm(d, &["demo", "--out", "demo", "--seed", "7"]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("demo/report.json")).unwrap())
+            .unwrap();
+    assert_eq!(report["passed"], true, "{stdout}");
+    let phases = report["phases"].as_array().unwrap();
+    assert_eq!(phases.len(), 4);
+    for p in phases {
+        assert!(
+            p["name"].is_string()
+                && p["frequency_hz"].is_f64()
+                && p["half_width_mm"].is_f64()
+                && p["centre_mm"].is_array(),
+            "{p}"
+        );
+    }
+    // The verdict is the measured figures' (the report's phases), within the tolerances.
+    let hz = |i: usize| phases[i]["frequency_hz"].as_f64().unwrap();
+    let mm = |i: usize| phases[i]["half_width_mm"].as_f64().unwrap();
+    let centre = |i: usize, k: usize| phases[i]["centre_mm"][k].as_f64().unwrap();
+    assert!((hz(1) / hz(0) / 2.0 - 1.0).abs() <= 0.02, "{stdout}");
+    assert!((mm(2) / mm(0) / 1.5 - 1.0).abs() <= 0.05, "{stdout}");
+    let asked = &report["checks"]["centre_asked_mm"];
+    for k in 0..2 {
+        let moved = centre(3, k) - centre(0, k);
+        assert!(
+            (moved - asked[k].as_f64().unwrap()).abs() <= 3.0,
+            "{stdout}"
+        );
+    }
+}

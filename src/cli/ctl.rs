@@ -56,7 +56,8 @@ pub enum CtlCommand {
     Recognize,
     /// Print the daemon's status as JSON.
     Status,
-    /// Restart the targets from the robot's measured posture.
+    /// Clear the robot's latched faults (forwarded to the joint server at daemon.robot.control)
+    /// and restart the targets from its measured posture.
     ResetFault,
     /// Stop the daemon cleanly (final checkpoint).
     Shutdown,

@@ -6,8 +6,11 @@
 //!
 //! **A tick.** (1) The learner catches up: every learner tick whose time (`grid time − delay`)
 //! has come runs, in order, each with the demonstration interpolated at its own time from the
-//! buffered samples ([`crate::input`]); normally that is one learner tick, after a host pause it
-//! is every tick the pause skipped (at most `catch_up_max`; more are dropped and counted). In
+//! buffered samples ([`crate::input`]) and normalised by each DOF's range ([`crate::range`]:
+//! configured, or learned from the demonstration; a tick with a value beyond
+//! ±[`MAX_NORMALISED`] or not finite is not learned and is counted by reason); normally that is
+//! one learner tick, after a host pause it is every tick the pause skipped (at most
+//! `catch_up_max`; more are dropped and counted). In
 //! replay the learner runs the same ticks with no input, so the movement keeps real time; in
 //! hold it is frozen. (2) The learned y and ẏ are mapped onto joints ([`crate::mapping`]).
 //! (3) The [`TargetShaper`] takes **one** step towards them, so however far the learner moved

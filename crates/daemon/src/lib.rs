@@ -71,6 +71,10 @@
 //!   on every mode switch and load, and on SIGINT/SIGTERM; `--resume` replays from it.
 //! * A refused control datagram (source not allowed, bad frame, bad or missing tag, replayed
 //!   counter) is counted and never acted on or answered.
+//! * A control address beyond loopback is served only with a key (or an explicit
+//!   `daemon.control.insecure`); input samples are taken only from `daemon.input.allow`.
+//! * Any units work: a DOF without a configured `[min, max]` is normalised by the range learned
+//!   from its demonstration ([`range`]), which changes smoothly and is frozen outside learning.
 
 pub mod client;
 pub mod config;

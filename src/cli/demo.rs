@@ -333,12 +333,15 @@ pub fn run(args: DemoArgs) -> Result<()> {
     let learned = control.status()?;
     let switch_feed_s = fed_at.elapsed().as_secs_f64();
     let omega_learned = floats(&learned["omega"]);
-    let g_learned = floats(&learned["g"]);
     let error_learned = floats(&learned["learning_error"]);
     control.send(Command::SetMode(Mode::Replay))?;
     let omega0 = omega_learned[0];
-    let g0 = g_learned.iter().sum::<f64>() / g_learned.len().max(1) as f64;
+    // The replay's anchors (the learned g of each DOF): `g` of a modulation is one anchor for
+    // every DOF, so each DOF's centre moves by the new anchor less its own.
+    let g_base = floats(&control.status()?["g"]);
+    let g0 = g_base.iter().sum::<f64>() / g_base.len().max(1) as f64;
     let g_shift = 0.3;
+    let moved = |d: usize| g0 + g_shift - g_base.get(d).copied().unwrap_or(g0);
 
     let mut phases: Vec<Phase> = Vec::new();
     let plan: [(&'static str, Option<Modulation>, String); 4] = [
@@ -459,7 +462,7 @@ pub fn run(args: DemoArgs) -> Result<()> {
             None => println!("  {:<8} {:<24} (too little data)", p.name, p.command),
         }
     }
-    let checks = check(&motions, (g_shift * scale_mm.0, g_shift * scale_mm.1));
+    let checks = check(&motions, (moved(0) * scale_mm.0, moved(1) * scale_mm.1));
     match &checks {
         Ok(c) | Err(c) => println!("  → {}", c.text),
     }

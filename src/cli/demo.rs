@@ -172,7 +172,6 @@ fn measure(
     }
     let n = points.len() as f64;
     let mean_u = points.iter().map(|p| p.1).sum::<f64>() / n;
-    let mean_v = points.iter().map(|p| p.2).sum::<f64>() / n;
     let mut us: Vec<f64> = points.iter().map(|p| p.1).collect();
     us.sort_by(f64::total_cmp);
     let pick = |q: f64| us[((q * (us.len() - 1) as f64).round() as usize).min(us.len() - 1)];
@@ -192,14 +191,25 @@ fn measure(
             armed = false;
         }
     }
-    let frequency_hz = match crossings.as_slice() {
-        [first, .., last] if crossings.len() >= 2 => (crossings.len() - 1) as f64 / (last - first),
+    let (frequency_hz, first, last) = match crossings.as_slice() {
+        [first, .., last] if crossings.len() >= 2 => {
+            ((crossings.len() - 1) as f64 / (last - first), *first, *last)
+        }
         _ => return None,
     };
+    // The centre over whole periods (between the first and the last crossing): a window's
+    // partial period would move the mean by a part of the amplitude.
+    let whole: Vec<&(f64, f64, f64)> = points
+        .iter()
+        .filter(|p| p.0 >= first && p.0 <= last)
+        .collect();
+    let k = whole.len().max(1) as f64;
+    let centre_u = whole.iter().map(|p| p.1).sum::<f64>() / k;
+    let centre_v = whole.iter().map(|p| p.2).sum::<f64>() / k;
     Some(Motion {
         frequency_hz,
         half_width_mm: half * scale_mm.0,
-        centre_mm: (mean_u * scale_mm.0, mean_v * scale_mm.1),
+        centre_mm: (centre_u * scale_mm.0, centre_v * scale_mm.1),
     })
 }
 

@@ -433,6 +433,23 @@ mod tests {
     }
 
     #[test]
+    fn flags_read_by_name_and_a_fault_says_how_to_clear_it() {
+        let status = (StatusFlags::HOLDING | StatusFlags::AWAITING_TARGET).bits();
+        assert_eq!(status_names(status), ["HOLDING", "AWAITING_TARGET"]);
+        assert_eq!(
+            fault_names(FaultFlags::WATCHDOG.bits() | 1 << 9),
+            ["WATCHDOG", "bit9"]
+        );
+        assert!(fault_names(0).is_empty());
+        assert_eq!(fault_note(0), "");
+        let note = fault_note((FaultFlags::WATCHDOG | FaultFlags::HARD_STOP).bits());
+        assert!(
+            note.contains("WATCHDOG, HARD_STOP") && note.contains("`rhythm ctl reset-fault`"),
+            "{note}"
+        );
+    }
+
+    #[test]
     fn the_largest_status_fits_one_reply() {
         // Two DOF (the default task space), nine-digit counters (115 days at 100 Hz) in every
         // field, durations of a second, every defined status and fault bit: everything fits

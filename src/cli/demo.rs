@@ -4,7 +4,13 @@
 //! locked, switches to replay, modulates Ω ×2, r ×1.5 and g in turn through the control port
 //! like `rhythm ctl`, and prints what happened — Ω learned against the true one, the lock time,
 //! what the arm did in each phase (measured from the recording), the tracking error, the loop's
-//! timing — and where the recording is.
+//! timing — and where the recording is. It fails (exit status 1) unless the modulations landed
+//! at the hand as asked: frequency ×2 ± 2 %, half-width ×1.5 ± 5 %, centre moved ± 3 mm.
+//!
+//! The daemon learns each DOF's range from the demonstration (the default, as for any user's
+//! feeder in pixels): the figure-8 spans half the arm's workspace rectangle, so that the
+//! half-width ×1.5 and the centre shift stay inside it. A movement asked beyond the rectangle
+//! is clamped at its edge, where the joints' velocity limits also bend the hand's path.
 
 use super::ConfigArgs;
 use super::daemon::init_logging;
@@ -48,10 +54,11 @@ pub struct DemoArgs {
     pub config: ConfigArgs,
 }
 
-/// The feeder's pixel ranges that map onto the workspace: the figure-8 is 150 px ± 10 % wide
-/// about (0, 0), y grows downwards as on a screen.
-const X_RANGE: (f64, f64) = (-200.0, 200.0);
-const Y_RANGE: (f64, f64) = (100.0, -100.0);
+/// How far the modulations may land from what was asked: frequency and half-width as a
+/// relative error of the ratio, the centre's shift in mm.
+const FREQUENCY_TOLERANCE: f64 = 0.02;
+const HALF_WIDTH_TOLERANCE: f64 = 0.05;
+const CENTRE_TOLERANCE_MM: f64 = 3.0;
 /// The learner counts as settled when every clock has stayed locked for [`STEADY_S`], after at
 /// least [`MIN_LEARN_S`] of learning. (Ω itself wanders with the demonstration's tempo.)
 const STEADY_S: f64 = 3.0;
@@ -165,7 +172,6 @@ fn measure(
     }
     let n = points.len() as f64;
     let mean_u = points.iter().map(|p| p.1).sum::<f64>() / n;
-    let mean_v = points.iter().map(|p| p.2).sum::<f64>() / n;
     let mut us: Vec<f64> = points.iter().map(|p| p.1).collect();
     us.sort_by(f64::total_cmp);
     let pick = |q: f64| us[((q * (us.len() - 1) as f64).round() as usize).min(us.len() - 1)];
@@ -185,14 +191,25 @@ fn measure(
             armed = false;
         }
     }
-    let frequency_hz = match crossings.as_slice() {
-        [first, .., last] if crossings.len() >= 2 => (crossings.len() - 1) as f64 / (last - first),
+    let (frequency_hz, first, last) = match crossings.as_slice() {
+        [first, .., last] if crossings.len() >= 2 => {
+            ((crossings.len() - 1) as f64 / (last - first), *first, *last)
+        }
         _ => return None,
     };
+    // The centre over whole periods (between the first and the last crossing): a window's
+    // partial period would move the mean by a part of the amplitude.
+    let whole: Vec<&(f64, f64, f64)> = points
+        .iter()
+        .filter(|p| p.0 >= first && p.0 <= last)
+        .collect();
+    let k = whole.len().max(1) as f64;
+    let centre_u = whole.iter().map(|p| p.1).sum::<f64>() / k;
+    let centre_v = whole.iter().map(|p| p.2).sum::<f64>() / k;
     Some(Motion {
         frequency_hz,
         half_width_mm: half * scale_mm.0,
-        centre_mm: (mean_u * scale_mm.0, mean_v * scale_mm.1),
+        centre_mm: (centre_u * scale_mm.0, centre_v * scale_mm.1),
     })
 }
 
@@ -235,22 +252,18 @@ pub fn run(args: DemoArgs) -> Result<()> {
     d.net.control = loopback;
     d.net.joint_state = loopback;
     d.store.dir = store;
-    d.input.dofs = vec![
-        DofSource {
-            name: "x".to_owned(),
+    // Ranges learned from the demonstration (pixels).
+    d.input.dofs = ["x", "y"]
+        .iter()
+        .zip(0..)
+        .map(|(name, channel)| DofSource {
+            name: (*name).to_owned(),
             device: 1,
-            channel: 0,
-            min: X_RANGE.0,
-            max: X_RANGE.1,
-        },
-        DofSource {
-            name: "y".to_owned(),
-            device: 1,
-            channel: 1,
-            min: Y_RANGE.0,
-            max: Y_RANGE.1,
-        },
-    ];
+            channel,
+            min: None,
+            max: None,
+        })
+        .collect();
     d.mapping.space = Space::Task;
     d.mapping.arm = ArmName::Right;
     let key = if d.control.key_file.as_os_str().is_empty() {
@@ -348,12 +361,15 @@ pub fn run(args: DemoArgs) -> Result<()> {
     let learned = control.status()?;
     let switch_feed_s = fed_at.elapsed().as_secs_f64();
     let omega_learned = floats(&learned["omega"]);
-    let g_learned = floats(&learned["g"]);
     let error_learned = floats(&learned["learning_error"]);
     control.send(Command::SetMode(Mode::Replay))?;
     let omega0 = omega_learned[0];
-    let g0 = g_learned.iter().sum::<f64>() / g_learned.len().max(1) as f64;
+    // The replay's anchors (the learned g of each DOF): `g` of a modulation is one anchor for
+    // every DOF, so each DOF's centre moves by the new anchor less its own.
+    let g_base = floats(&control.status()?["g"]);
+    let g0 = g_base.iter().sum::<f64>() / g_base.len().max(1) as f64;
     let g_shift = 0.3;
+    let moved = |d: usize| g0 + g_shift - g_base.get(d).copied().unwrap_or(g0);
 
     let mut phases: Vec<Phase> = Vec::new();
     let plan: [(&'static str, Option<Modulation>, String); 4] = [
@@ -474,22 +490,9 @@ pub fn run(args: DemoArgs) -> Result<()> {
             None => println!("  {:<8} {:<24} (too little data)", p.name, p.command),
         }
     }
-    if let (Some(Some(base)), Some(Some(fast)), Some(Some(wide)), Some(Some(moved))) = (
-        motions.first(),
-        motions.get(1),
-        motions.get(2),
-        motions.get(3),
-    ) {
-        println!(
-            "  → frequency ×{:.3} (asked ×2), half-width ×{:.3} (asked ×1.5), centre moved by \
-             ({:+.1}, {:+.1}) mm (asked {:+.1}, {:+.1})",
-            fast.frequency_hz / base.frequency_hz,
-            wide.half_width_mm / base.half_width_mm,
-            moved.centre_mm.0 - base.centre_mm.0,
-            moved.centre_mm.1 - base.centre_mm.1,
-            g_shift * scale_mm.0,
-            g_shift * scale_mm.1
-        );
+    let checks = check(&motions, (moved(0) * scale_mm.0, moved(1) * scale_mm.1));
+    match &checks {
+        Ok(c) | Err(c) => println!("  → {}", c.text),
     }
     let tracking = &last["tracking"];
     let pcts = |v: &Value| floats(v);
@@ -550,6 +553,8 @@ pub fn run(args: DemoArgs) -> Result<()> {
             "centre_mm": m.map(|m| [m.centre_mm.0, m.centre_mm.1]),
         })).collect::<Vec<_>>(),
         "status": last, "simulator": sim_report, "checkpoints": summary.checkpoints,
+        "checks": match &checks { Ok(c) | Err(c) => c.json.clone() },
+        "passed": checks.is_ok(),
     });
     rhythm_io::AtomicFile::write(&report_path, format!("{report:#}\n").as_bytes())?;
     match &summary.recorded {
@@ -561,5 +566,70 @@ pub fn run(args: DemoArgs) -> Result<()> {
         ),
         None => println!("\nreport: {}", report_path.display()),
     }
-    Ok(())
+    match checks {
+        Ok(_) => Ok(()),
+        Err(c) => bail!(
+            "the modulations did not land as asked at the hand: {}",
+            c.text
+        ),
+    }
+}
+
+/// The modulation check's verdict: a line for the report and its figures.
+struct Checked {
+    text: String,
+    json: Value,
+}
+
+/// Judges the phases (replay, Ω ×2, r ×1.5, g shifted by `shift_mm`) against what was asked.
+fn check(motions: &[Option<Motion>], shift_mm: (f64, f64)) -> Result<Checked, Checked> {
+    let (Some(Some(base)), Some(Some(fast)), Some(Some(wide)), Some(Some(moved))) = (
+        motions.first(),
+        motions.get(1),
+        motions.get(2),
+        motions.get(3),
+    ) else {
+        return Err(Checked {
+            text: "a phase had too little data to measure".to_owned(),
+            json: Value::Null,
+        });
+    };
+    let frequency = fast.frequency_hz / base.frequency_hz;
+    let half_width = wide.half_width_mm / base.half_width_mm;
+    let moved_mm = (
+        moved.centre_mm.0 - base.centre_mm.0,
+        moved.centre_mm.1 - base.centre_mm.1,
+    );
+    let frequency_ok = (frequency / 2.0 - 1.0).abs() <= FREQUENCY_TOLERANCE;
+    let half_width_ok = (half_width / 1.5 - 1.0).abs() <= HALF_WIDTH_TOLERANCE;
+    let centre_ok = (moved_mm.0 - shift_mm.0).abs() <= CENTRE_TOLERANCE_MM
+        && (moved_mm.1 - shift_mm.1).abs() <= CENTRE_TOLERANCE_MM;
+    let mark = |ok: bool| if ok { "ok" } else { "FAILED" };
+    let checked = Checked {
+        text: format!(
+            "frequency ×{frequency:.3} (asked ×2 ± {:.0} %: {}), half-width ×{half_width:.3} \
+             (asked ×1.5 ± {:.0} %: {}), centre moved by ({:+.1}, {:+.1}) mm (asked {:+.1}, \
+             {:+.1} ± {CENTRE_TOLERANCE_MM:.0} mm: {})",
+            100.0 * FREQUENCY_TOLERANCE,
+            mark(frequency_ok),
+            100.0 * HALF_WIDTH_TOLERANCE,
+            mark(half_width_ok),
+            moved_mm.0,
+            moved_mm.1,
+            shift_mm.0,
+            shift_mm.1,
+            mark(centre_ok)
+        ),
+        json: json!({
+            "frequency_ratio": frequency, "frequency_ok": frequency_ok,
+            "half_width_ratio": half_width, "half_width_ok": half_width_ok,
+            "centre_moved_mm": [moved_mm.0, moved_mm.1], "centre_asked_mm": [shift_mm.0, shift_mm.1],
+            "centre_ok": centre_ok,
+        }),
+    };
+    if frequency_ok && half_width_ok && centre_ok {
+        Ok(checked)
+    } else {
+        Err(checked)
+    }
 }

@@ -4,6 +4,7 @@ mod daemon;
 mod faults;
 mod feed_cli;
 mod learn_cli;
+mod live;
 mod plot_cli;
 mod readme;
 mod sim_cli;

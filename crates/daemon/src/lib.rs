@@ -72,6 +72,10 @@
 //!   on every mode switch and load, and on SIGINT/SIGTERM; `--resume` replays from it.
 //! * A refused control datagram (source not allowed, bad frame, bad or missing tag, replayed
 //!   counter) is counted and never acted on or answered.
+//! * A control address beyond loopback is served only with a key (or an explicit
+//!   `daemon.control.insecure`); input samples are taken only from `daemon.input.allow`.
+//! * Any units work: a DOF without a configured `[min, max]` is normalised by the range learned
+//!   from its demonstration ([`range`]), which changes smoothly and is frozen outside learning.
 
 pub mod client;
 pub mod config;
@@ -81,12 +85,14 @@ pub mod daemon;
 pub mod input;
 pub mod mapping;
 pub mod modulation;
+pub mod range;
 pub mod record;
 pub mod rt;
 pub mod runtime;
 pub mod schedule;
 pub mod snapshot;
 pub mod status;
+pub mod watch;
 
 pub use config::{ConfigError, DaemonConfig};
 pub use controller::{Controller, TickRecord};

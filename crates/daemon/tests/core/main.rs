@@ -7,3 +7,4 @@ mod hostile;
 mod pauses;
 mod stale;
 mod switches;
+mod units;

@@ -360,13 +360,16 @@ pub fn run(args: DemoArgs) -> Result<()> {
     };
     let learned = control.status()?;
     let switch_feed_s = fed_at.elapsed().as_secs_f64();
-    let omega_learned = floats(&learned["omega"]);
     let error_learned = floats(&learned["learning_error"]);
     control.send(Command::SetMode(Mode::Replay))?;
+    // What the replay runs at: Ω is the tempo of the last locked periods (the learner follows the
+    // hand's wander while learning, and a replay continues at its mean), and the anchors are the
+    // learned g of each DOF: `g` of a modulation is one anchor for every DOF, so each DOF's centre
+    // moves by the new anchor less its own.
+    let replaying = control.status()?;
+    let omega_learned = floats(&replaying["omega"]);
     let omega0 = omega_learned[0];
-    // The replay's anchors (the learned g of each DOF): `g` of a modulation is one anchor for
-    // every DOF, so each DOF's centre moves by the new anchor less its own.
-    let g_base = floats(&control.status()?["g"]);
+    let g_base = floats(&replaying["g"]);
     let g0 = g_base.iter().sum::<f64>() / g_base.len().max(1) as f64;
     let g_shift = 0.3;
     let moved = |d: usize| g0 + g_shift - g_base.get(d).copied().unwrap_or(g0);

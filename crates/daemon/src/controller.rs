@@ -231,6 +231,8 @@ pub struct CoreStatus {
     pub locked: [bool; MAX_DOF],
     /// Learning error per DOF (RMS over ~1 s, normalised units).
     pub learning_error: [f64; MAX_DOF],
+    /// Whether what was learned is usable: the name of its verdict (`rhythm_learner::Verdict`).
+    pub verdict: &'static str,
     /// g per DOF: the replay's anchor in replay, the learning anchor otherwise.
     pub g: [f64; MAX_DOF],
     /// r per DOF, likewise.
@@ -883,6 +885,7 @@ impl Controller {
             omega: [0.0; MAX_DOF],
             locked: [false; MAX_DOF],
             learning_error: [0.0; MAX_DOF],
+            verdict: learner.verdict().kind(),
             g: [0.0; MAX_DOF],
             r: [0.0; MAX_DOF],
             presence: self.presence,

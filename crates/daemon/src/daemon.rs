@@ -884,7 +884,15 @@ impl Supervisor {
         }
     }
 
+    /// Saves `primitive` in the store, unless what it learned is not usable (its quality's
+    /// verdict), which `rhythm learn` would refuse the same way.
     fn save(&self, name: &str, primitive: &Primitive) -> (ReplyCode, String) {
+        if let Some(q) = primitive.quality.as_ref().filter(|q| !q.verdict.usable()) {
+            return (
+                ReplyCode::Rejected,
+                format!("not saved: what was learned is not usable: {}", q.verdict),
+            );
+        }
         let path = self.store.join(format!("{name}.json"));
         match primitive_file::save(&path, primitive) {
             Ok(()) => (ReplyCode::Ok, format!("saved {}", path.display())),

@@ -906,24 +906,60 @@ impl Learner {
             return;
         }
         let dt = self.params.dt;
-        let robust = &self.params.canonical.robust;
         let seconds = self.learn_ticks as f64 * dt;
-        let time_to_lock = self
+        q.verdict = self.verdict();
+        q.seconds = seconds;
+        q.time_to_lock = self.time_to_lock();
+        q.periods_locked = self.periods_locked();
+        q.omega_spread = self
             .clocks
+            .iter()
+            .map(|c| c.figures.spread())
+            .fold(0.0, f64::max);
+        q.dofs.resize(self.n_dof(), DofQuality::default());
+        for (out, d) in q.dofs.iter_mut().zip(self.dofs.iter()) {
+            *out = DofQuality {
+                residual: d.figures.residual(),
+                outliers: d.figures.outliers,
+            };
+        }
+    }
+
+    /// Seconds of demonstration before every clock had locked; None if one never did.
+    fn time_to_lock(&self) -> Option<f64> {
+        let dt = self.params.dt;
+        self.clocks
             .iter()
             .map(|c| c.figures.first_lock.map(|t| t as f64 * dt))
-            .try_fold(0.0f64, |worst, t| t.map(|t| worst.max(t)));
-        let periods_locked = self
-            .clocks
+            .try_fold(0.0f64, |worst, t| t.map(|t| worst.max(t)))
+    }
+
+    /// Periods learned while locked, of the clock with the fewest.
+    pub fn periods_locked(&self) -> f64 {
+        self.clocks
             .iter()
             .map(|c| c.figures.cycles)
-            .fold(f64::INFINITY, f64::min);
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Whether what was learned is usable, and if not, why ([`Quality::verdict`]), without
+    /// allocating. For a learner made from a primitive, the primitive's verdict until it learns
+    /// again.
+    pub fn verdict(&self) -> Verdict {
+        if self.learn_ticks == 0
+            && let Some(loaded) = &self.loaded_quality
+        {
+            return loaded.verdict;
+        }
+        let robust = &self.params.canonical.robust;
+        let seconds = self.learn_ticks as f64 * self.params.dt;
+        let periods_locked = self.periods_locked();
         let above = self
             .clocks
             .iter()
             .filter(|c| c.figures.first_lock.is_none())
             .find_map(|c| c.canonical.above_range());
-        q.verdict = if seconds < MIN_SECONDS {
+        if seconds < MIN_SECONDS {
             Verdict::TooShort {
                 seconds,
                 minimum: MIN_SECONDS,
@@ -933,7 +969,7 @@ impl Learner {
                 hz,
                 max_hz: robust.max_frequency,
             }
-        } else if time_to_lock.is_none() {
+        } else if self.time_to_lock().is_none() {
             if self.clocks.iter().any(|c| !c.saw_period) {
                 Verdict::Aperiodic {
                     min_hz: robust.min_frequency,
@@ -948,21 +984,6 @@ impl Learner {
             }
         } else {
             Verdict::Usable
-        };
-        q.seconds = seconds;
-        q.time_to_lock = time_to_lock;
-        q.periods_locked = periods_locked;
-        q.omega_spread = self
-            .clocks
-            .iter()
-            .map(|c| c.figures.spread())
-            .fold(0.0, f64::max);
-        q.dofs.resize(self.n_dof(), DofQuality::default());
-        for (out, d) in q.dofs.iter_mut().zip(self.dofs.iter()) {
-            *out = DofQuality {
-                residual: d.figures.residual(),
-                outliers: d.figures.outliers,
-            };
         }
     }
 

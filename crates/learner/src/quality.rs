@@ -43,7 +43,7 @@ pub struct DofQuality {
 }
 
 /// Whether a learned primitive can be used.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Verdict {
     /// Locked for long enough: the primitive replays the demonstration.
@@ -96,6 +96,18 @@ impl Quality {
 }
 
 impl Verdict {
+    /// The verdict's name, as in its JSON (`"usable"`, `"never_locked"`, …).
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Verdict::Usable => "usable",
+            Verdict::TooShort { .. } => "too_short",
+            Verdict::AboveRange { .. } => "above_range",
+            Verdict::Aperiodic { .. } => "aperiodic",
+            Verdict::NeverLocked => "never_locked",
+            Verdict::LockedTooShort { .. } => "locked_too_short",
+        }
+    }
+
     /// Whether the primitive can be used.
     pub fn usable(&self) -> bool {
         *self == Verdict::Usable

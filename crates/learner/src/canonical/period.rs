@@ -382,7 +382,7 @@ impl PeriodSupervisor {
 /// 4 Hz): this is what tells them apart.
 #[derive(Debug, Clone)]
 pub struct ShortPeriods {
-    /// The last lags + 1 samples, newest at `head`.
+    /// The last lags + 1 samples, stored twice over; the next goes to `head` (and `head + n`).
     x: Box<[f64]>,
     head: usize,
     count: usize,
@@ -402,7 +402,7 @@ impl ShortPeriods {
         let longest = ((0.9 * min_period / dt).floor() as usize).max(2);
         let lags = longest + 1;
         Self {
-            x: vec![0.0; lags + 1].into(),
+            x: vec![0.0; 2 * (lags + 1)].into(),
             head: 0,
             count: 0,
             d: vec![0.0; lags].into(),
@@ -416,15 +416,22 @@ impl ShortPeriods {
     /// Adds one sample.
     #[inline]
     pub fn push(&mut self, u: f64) {
-        let n = self.x.len();
+        // `x` holds the last n samples twice over (at i and i + n), so the newest n are
+        // contiguous before index head + n, newest last: no wrapping in the loop.
+        let n = self.x.len() / 2;
         let filled = self.count.min(self.d.len());
-        for (tau, d) in self.d[..filled].iter_mut().enumerate() {
-            let old = self.x[(self.head + n - 1 - tau) % n];
+        let newest = self.head + n;
+        let history = &self.x[newest - filled..newest];
+        for (d, old) in self.d[..filled].iter_mut().zip(history.iter().rev()) {
             let diff = u - old;
             *d = self.rho * *d + diff * diff;
         }
-        self.head = (self.head + 1) % n;
-        self.x[(self.head + n - 1) % n] = u;
+        self.x[self.head] = u;
+        self.x[self.head + n] = u;
+        self.head += 1;
+        if self.head == n {
+            self.head = 0;
+        }
         self.count += 1;
     }
 

@@ -94,6 +94,11 @@ pub fn run(args: LearnArgs) -> Result<()> {
             header.push(format!("{n}_phase"));
         }
     }
+    // The samples of each DOF set aside as outliers so far.
+    let outliers_at = header.len();
+    for n in names {
+        header.push(format!("{n}_outliers"));
+    }
     let mut trace = TraceWriter::create(&args.trace, &header)?;
     let mut primitive_out = AtomicFile::create(&args.primitive)?;
     let mut row = vec![0.0; header.len()];
@@ -117,6 +122,7 @@ pub fn run(args: LearnArgs) -> Result<()> {
                 row[4 + 2 * names.len() + 2 * d] = learner.omega(c);
                 row[5 + 2 * names.len() + 2 * d] = learner.phase(c);
             }
+            row[outliers_at + d] = learner.outliers(d) as f64;
         }
         trace.row(&row)?;
         learner

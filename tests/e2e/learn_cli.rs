@@ -41,8 +41,9 @@ fn learn_writes_a_trace_and_a_primitive_that_replay_continues() {
     let header = trace.lines().next().unwrap();
     assert_eq!(
         header,
-        // One common clock for both DOF (the default), so one Ω and Φ column.
-        "t,omega,phase,locked,x_demo,x_y,y_demo,y_y"
+        // One common clock for both DOF (the default), so one Ω and Φ column; then the
+        // outliers set aside so far, per DOF.
+        "t,omega,phase,locked,x_demo,x_y,y_demo,y_y,x_outliers,y_outliers"
     );
     // One row per tick: 15 s at 0.01 s.
     assert_eq!(trace.lines().count() - 1, 1500);

@@ -1,8 +1,8 @@
 //! What was learned, tick by tick, read from the files rhythm writes: the trace CSVs of
 //! `rhythm learn` and `rhythm replay`, and the daemon's MCAP recordings.
 //!
-//! * `rhythm learn`: `t,omega,phase,locked,<dof>_demo,<dof>_y,...`, and with several clocks
-//!   `<dof>_omega,<dof>_phase` per DOF.
+//! * `rhythm learn`: `t,omega,phase,locked,<dof>_demo,<dof>_y,...`, with several clocks
+//!   `<dof>_omega,<dof>_phase` per DOF, then `<dof>_outliers` per DOF (not drawn).
 //! * `rhythm replay`: `t,omega,phase,<dof>_y,...`.
 //! * A demonstration (the input of `rhythm learn`, `rhythm feed synth --csv`): `t,<dof>,...`
 //!   without `omega` and `phase`; it has no clock and no learned output, only the demonstration

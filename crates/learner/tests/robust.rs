@@ -1,9 +1,10 @@
-//! The robust default against the bounds of its issue: every paper signal, clean and noisy, with
+//! The robust default against its bounds: every paper signal, clean and noisy, with
 //! offsets, scales, drifts and fundamentals from 0.3 to 5 Hz, each for 20 random initial
 //! frequencies; the not-locked state; phase continuity; the halving of Fig. 10.
 //!
-//! Where the default does not reach an issue's bound, the case is listed in `SHORT_OF` below with
-//! the bound it is held to instead and the figure measured; `docs/REPRODUCTION.md` reports them.
+//! Where the default does not reach a bound (Ω within 1 %, lock within max(5 s, 4 periods),
+//! replay within 1.2× the batch fit), the case is listed in `SHORT_OF` below with the bound it is
+//! held to instead and the figure measured; `docs/REPRODUCTION.md` reports them.
 
 mod common;
 
@@ -12,7 +13,7 @@ use rhythm_learner::signals::{FIG10_ONSET, Signal};
 use rhythm_learner::{Learner, LearnerParams, Mode};
 use std::f64::consts::TAU;
 
-/// Cases held to a weaker bound than the issue's, with what was measured over 20 seeds.
+/// Cases held to a weaker bound than the others, with what was measured over 20 seeds.
 /// (name, lock deadlines checked, replay/batch bound)
 const SHORT_OF: &[(&str, bool, f64)] = &[
     // A weak fundamental (0.8 and 0.65 under a second harmonic of 2.0 and 1.5) with 10 % noise:

@@ -1,4 +1,5 @@
-//! A survey of the canonical systems over every case of the robust-default issue, printed as a
+//! A survey of the canonical systems over every case of `tests/common/cases.rs` (the paper's
+//! signals with noise, offsets, scales, drifts and fundamentals from 0.3 to 5 Hz), printed as a
 //! table: `cargo test --release -p rhythm-learner --test survey -- --ignored --nocapture`.
 //! It asserts nothing; `tests/robust.rs` holds the bounds. `SURVEY_SYSTEM=pool|fourier` surveys
 //! another canonical system, `SURVEY_FIT=per_kernel|global` that fit of the weights (otherwise the

@@ -1,4 +1,4 @@
-//! The bounds a soak is judged by (issue 9), as a pure function of the run's figures.
+//! The bounds a soak is judged by, as a pure function of the run's figures.
 //!
 //! The host of this virtual machine stops both vCPUs for 1–110 ms many times a minute, so the
 //! tails of the 100 Hz loop's lateness measure the host. The timing bounds therefore compare the
@@ -97,7 +97,7 @@ fn fraction((part, all): (u64, u64)) -> f64 {
     }
 }
 
-/// Every bound, in the issue's order.
+/// Every bound, in the order the report prints them.
 pub fn judge(f: &Figures) -> Vec<Bound> {
     let mut out = Vec::new();
     for (i, name) in ["late_p50", "late_p90"].into_iter().enumerate() {
@@ -109,7 +109,7 @@ pub fn judge(f: &Figures) -> Vec<Bound> {
             f.probe_late_us[i] + 200.0,
         ));
     }
-    // The issue's 1.5× is meant for a p99 the host's pauses make 10–40 ms; in a run the host
+    // The 1.5× of the p99 bound is meant for a p99 the host's pauses make 10–40 ms; in a run the host
     // left quiet the probe's p99 is a few µs, where 1.5× is finer than the scheduler's own
     // noise, so the 200 µs of the p50 and p90 bounds is the floor of the slack.
     let probe_p99 = f.probe_late_us[2];

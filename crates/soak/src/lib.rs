@@ -1,6 +1,6 @@
 //! rhythm's proof under load and faults: `rhythm soak` runs the simulated HOAP-2 arm, the daemon
 //! and a feeder together over loopback UDP, with faults injected on every link, beside a bare
-//! timer probe, and judges the run by the bounds of issue 9.
+//! timer probe, and judges the run by its bounds (`bounds`, docs/PERFORMANCE.md).
 //!
 //! ```text
 //!  soak process                                  children (the `rhythm` binary)

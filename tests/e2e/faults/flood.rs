@@ -90,7 +90,7 @@ fn an_input_flood_keeps_the_loop_on_its_deadlines_in_bounded_memory() {
         seen.timing.missed,
         after["loop"]["exec_us"]
     );
-    // The bound: missed ticks no more than the probe's plus 0.5 % of all ticks.
+    // The bound: missed ticks no more than the probe's plus 0.5 % of all ticks.
     let allowed = seen.timing.missed + (all as f64 * 0.005).ceil() as u64;
     assert!(
         d_missed <= allowed,

@@ -1,4 +1,4 @@
-//! Fault tests (issue 9): `rhythm daemon` and `rhythm sim` as processes on loopback, with the
+//! Fault tests: `rhythm daemon` and `rhythm sim` as processes on loopback, with the
 //! robot link cut, the daemon killed, floods, malformed datagrams, bad values and forged control.
 //! No test asserts a wall-clock duration: timing is judged against a bare timer probe of the
 //! same run, and everything else by the processes' own counters and the daemon's recording.

@@ -5,7 +5,7 @@
 //! Every process binds port 0 and the test reads the address it got from its log, so parallel
 //! tests never race for a port.
 
-use crate::support::{deaf_port, repo, rhythm};
+use crate::support::{deaf_port, field, repo, rhythm};
 use crossbeam_channel::Receiver;
 use rand::{Rng, SeedableRng};
 use rhythm_robot::RobotModel;
@@ -99,15 +99,6 @@ fn try_logged_line(log: &Receiver<String>, marker: &str) -> Option<String> {
 /// The first log line containing `marker`.
 fn logged_line(log: &Receiver<String>, marker: &str) -> String {
     try_logged_line(log, marker).unwrap_or_else(|| panic!("the process ended before `{marker}`"))
-}
-
-/// The value of `key=VALUE` in a log line.
-fn field(line: &str, key: &str) -> String {
-    let at = line
-        .find(&format!(" {key}="))
-        .unwrap_or_else(|| panic!("no `{key}=` in {line}"));
-    let value = &line[at + key.len() + 2..];
-    value.split_whitespace().next().unwrap().to_owned()
 }
 
 /// A daemon bound to port 0 everywhere, with its input and control addresses from its log.

@@ -2,11 +2,11 @@
 //! ports configured, and `rhythm feed synth` in pixels; a range that does not fit the units,
 //! logged and counted; who may command and feed the daemon; and `rhythm demo`'s modulation check.
 
-use crate::support::rhythm;
+use crate::support::{deaf_port, field, rhythm};
 use rhythm_wire::InputSample;
 use serde_json::Value;
 use std::fs::File;
-use std::net::UdpSocket;
+use std::net::{SocketAddr, UdpSocket};
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -21,12 +21,13 @@ impl Drop for Proc {
     }
 }
 
-/// `rhythm ARGS` in `dir`, its stderr to `dir/LOG` (with RUST_LOG=warn).
+/// `rhythm ARGS` in `dir`, its stderr to `dir/LOG` (with RUST_LOG=info, for the addresses the
+/// processes bound).
 fn spawn(dir: &Path, log: &str, args: &[&str]) -> Proc {
     let child = Command::new(env!("CARGO_BIN_EXE_rhythm"))
         .args(args)
         .current_dir(dir)
-        .env("RUST_LOG", "warn")
+        .env("RUST_LOG", "info")
         .stdout(Stdio::null())
         .stderr(File::create(dir.join(log)).unwrap())
         .spawn()
@@ -34,20 +35,60 @@ fn spawn(dir: &Path, log: &str, args: &[&str]) -> Proc {
     Proc(child)
 }
 
-/// Four ports that were free a moment ago.
-fn free_ports() -> [u16; 4] {
-    rhythm_soak::rig::free_ports::<4>().unwrap()
+/// The first line of `dir/LOG` containing `marker`, waiting at most 20 s; `None` if `proc`
+/// ended without writing one.
+fn logged_line(dir: &Path, log: &str, proc: &mut Proc, marker: &str) -> Option<String> {
+    let find = || {
+        let text = std::fs::read_to_string(dir.join(log)).unwrap_or_default();
+        let line = text.lines().find(|l| l.contains(marker)).map(str::to_owned);
+        (line, text)
+    };
+    let start = Instant::now();
+    loop {
+        let ended = proc.0.try_wait().unwrap().is_some();
+        let (line, text) = find();
+        if line.is_some() || ended {
+            return line;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "no `{marker}` in {log} within 20 s: {text}"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
 }
 
-/// A configuration of nothing but the daemon's ports, its store, and `extra`.
-fn write_config(dir: &Path, [input, control, state, robot]: [u16; 4], extra: &str) {
+/// The addresses a daemon bound (port 0 in its configuration), from its log.
+struct Addrs {
+    input: SocketAddr,
+    control: SocketAddr,
+}
+
+/// `rhythm daemon --config rhythm.toml ARGS` with its log in `dir/daemon.log`, and the
+/// addresses it bound; `None` if it exited first.
+fn start_daemon(dir: &Path, args: &[&str]) -> Option<(Proc, Addrs)> {
+    let mut all = vec!["daemon", "--config", "rhythm.toml"];
+    all.extend_from_slice(args);
+    let mut daemon = spawn(dir, "daemon.log", &all);
+    let line = logged_line(dir, "daemon.log", &mut daemon, "daemon running")?;
+    let addr = |key| field(&line, key).parse::<SocketAddr>().unwrap();
+    let addrs = Addrs {
+        input: addr("input"),
+        control: addr("control"),
+    };
+    Some((daemon, addrs))
+}
+
+/// A configuration of nothing but the daemon's ports (input and control on port 0, joint states
+/// on `joint_state`, targets to `robot`), its store, and `extra`.
+fn write_config(dir: &Path, joint_state: &str, robot: &str, extra: &str) {
     let text = format!(
         r#"
 [daemon.net]
-input = "127.0.0.1:{input}"
-control = "127.0.0.1:{control}"
-joint_state = "127.0.0.1:{state}"
-robot = "127.0.0.1:{robot}"
+input = "127.0.0.1:0"
+control = "127.0.0.1:0"
+joint_state = "{joint_state}"
+robot = "{robot}"
 
 [daemon.store]
 dir = "store"
@@ -57,8 +98,12 @@ dir = "store"
     std::fs::write(dir.join("rhythm.toml"), text).unwrap();
 }
 
-fn status(dir: &Path) -> Option<Value> {
-    let out = rhythm(dir, &["ctl", "--config", "rhythm.toml", "status"]);
+fn status(dir: &Path, control: SocketAddr) -> Option<Value> {
+    let to = control.to_string();
+    let out = rhythm(
+        dir,
+        &["ctl", "--config", "rhythm.toml", "--to", &to, "status"],
+    );
     out.status
         .success()
         .then(|| serde_json::from_slice(&out.stdout).ok())
@@ -66,10 +111,16 @@ fn status(dir: &Path) -> Option<Value> {
 }
 
 /// Polls status every 200 ms until `ready` holds; fails after `limit` naming `what`.
-fn wait_for(dir: &Path, limit: Duration, what: &str, ready: impl Fn(&Value) -> bool) -> Value {
+fn wait_for(
+    dir: &Path,
+    control: SocketAddr,
+    limit: Duration,
+    what: &str,
+    ready: impl Fn(&Value) -> bool,
+) -> Value {
     let start = Instant::now();
     loop {
-        let s = status(dir);
+        let s = status(dir, control);
         if let Some(s) = &s
             && ready(s)
         {
@@ -84,24 +135,44 @@ fn wait_for(dir: &Path, limit: Duration, what: &str, ready: impl Fn(&Value) -> b
     }
 }
 
-/// `rhythm sim` on `robot`, states to `state`; `rhythm daemon --config rhythm.toml`; and a
-/// figure-8 of ±150 px from `rhythm feed synth` into `input`.
-fn start(dir: &Path, [input, _, state, robot]: [u16; 4]) -> [Proc; 3] {
-    let listen = format!("127.0.0.1:{robot}");
-    let state_to = format!("127.0.0.1:{state}");
-    let sim = spawn(
-        dir,
-        "sim.log",
-        &["sim", "--listen", &listen, "--state-to", &state_to],
-    );
-    let daemon = spawn(dir, "daemon.log", &["daemon", "--config", "rhythm.toml"]);
-    let to = format!("127.0.0.1:{input}");
-    let feed = spawn(
-        dir,
-        "feed.log",
-        &["feed", "--to", &to, "synth", "figure8", "--seed", "5"],
-    );
-    [sim, daemon, feed]
+/// `rhythm sim` on port 0; `rhythm daemon --config rhythm.toml` (written with `extra`) sending
+/// to the address the sim reports; and a figure-8 of ±150 px from `rhythm feed synth` into the
+/// input the daemon reports. The sim must know where to send states before the daemon exists
+/// (the daemon sends no target before a joint state), so the daemon's joint-state port is
+/// picked free and, should another process take it before the daemon binds it, picked again.
+fn start(dir: &Path, extra: &str) -> (Addrs, [Proc; 3]) {
+    for _ in 0..5 {
+        let joint_state = UdpSocket::bind("127.0.0.1:0")
+            .unwrap()
+            .local_addr()
+            .unwrap()
+            .to_string();
+        let mut sim = spawn(
+            dir,
+            "sim.log",
+            &["sim", "--listen", "127.0.0.1:0", "--state-to", &joint_state],
+        );
+        let line = logged_line(dir, "sim.log", &mut sim, "joint server running")
+            .expect("the simulated arm runs on port 0");
+        let robot = field(&line, "listen");
+        write_config(dir, &joint_state, &robot, extra);
+        let Some((daemon, addrs)) = start_daemon(dir, &[]) else {
+            let log = std::fs::read_to_string(dir.join("daemon.log")).unwrap_or_default();
+            assert!(
+                log.contains("daemon.net.joint_state"),
+                "the daemon exited: {log}"
+            );
+            continue;
+        };
+        let to = addrs.input.to_string();
+        let feed = spawn(
+            dir,
+            "feed.log",
+            &["feed", "--to", &to, "synth", "figure8", "--seed", "5"],
+        );
+        return (addrs, [sim, daemon, feed]);
+    }
+    panic!("the daemon could not bind a free joint-state port in five tries");
 }
 
 fn count(s: &Value, path: &[&str]) -> u64 {
@@ -115,16 +186,20 @@ fn count(s: &Value, path: &[&str]) -> u64 {
 fn the_default_configuration_learns_a_demonstration_in_pixels() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let ports = free_ports();
-    write_config(d, ports, "");
-    let _procs = start(d, ports);
-    let learned = wait_for(d, Duration::from_secs(60), "the clocks to lock", |s| {
-        s["locked"]
-            .as_array()
-            .is_some_and(|a| !a.is_empty() && a.iter().all(|l| l == true))
-            && s["learner"]["learned"].as_u64() > Some(200)
-            && s["robot"]["link"] == "up"
-    });
+    let (addrs, _procs) = start(d, "");
+    let learned = wait_for(
+        d,
+        addrs.control,
+        Duration::from_secs(60),
+        "the clocks to lock",
+        |s| {
+            s["locked"]
+                .as_array()
+                .is_some_and(|a| !a.is_empty() && a.iter().all(|l| l == true))
+                && s["learner"]["learned"].as_u64() > Some(200)
+                && s["robot"]["link"] == "up"
+        },
+    );
     assert_eq!(count(&learned, &["learner", "rejected"]), 0, "{learned}");
     // Each range was learned from the pixels: the synth's figure-8 of ±150 px by ±75 px
     // (± 10 %) about 0 spans half of the normalised range, so the ranges are about ±300 px
@@ -147,10 +222,8 @@ fn the_default_configuration_learns_a_demonstration_in_pixels() {
 fn a_range_that_does_not_fit_the_units_is_counted_and_logged_with_the_fix() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let ports = free_ports();
-    write_config(
+    let (addrs, _procs) = start(
         d,
-        ports,
         r#"
 [daemon.input]
 dofs = [
@@ -159,10 +232,13 @@ dofs = [
 ]
 "#,
     );
-    let _procs = start(d, ports);
-    let s = wait_for(d, Duration::from_secs(30), "refused ticks", |s| {
-        s["learner"]["why"]["range"].as_u64() > Some(100)
-    });
+    let s = wait_for(
+        d,
+        addrs.control,
+        Duration::from_secs(30),
+        "refused ticks",
+        |s| s["learner"]["why"]["range"].as_u64() > Some(100),
+    );
     assert_eq!(count(&s, &["learner", "learned"]), 0, "{s}");
     assert_eq!(
         count(&s, &["learner", "rejected"]),
@@ -188,15 +264,15 @@ dofs = [
 fn a_control_port_beyond_loopback_needs_a_key_or_an_explicit_opt_out() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let ports = free_ports();
-    write_config(d, ports, "");
-    let exposed = format!("daemon.net.control=\"0.0.0.0:{}\"", ports[1]);
+    // Nothing takes the targets: the robot's address is held by a socket that never reads.
+    let (_robot, robot) = deaf_port();
+    write_config(d, "127.0.0.1:0", &robot, "");
     let args = [
         "daemon",
         "--config",
         "rhythm.toml",
         "--set",
-        &exposed,
+        "daemon.net.control=\"0.0.0.0:0\"",
         "--set",
         "daemon.control.allow=[\"0.0.0.0/0\"]",
     ];
@@ -208,30 +284,53 @@ fn a_control_port_beyond_loopback_needs_a_key_or_an_explicit_opt_out() {
         "{err}"
     );
     // With the opt-out it starts (and answers on loopback, which 0.0.0.0 includes).
-    let mut insecure = args.to_vec();
+    let mut insecure = args[3..].to_vec();
     insecure.extend(["--set", "daemon.control.insecure=true"]);
-    let _daemon = spawn(d, "daemon.log", &insecure);
-    wait_for(d, Duration::from_secs(15), "the daemon to answer", |_| true);
+    let (_daemon, addrs) = start_daemon(d, &insecure).expect("the daemon starts");
+    assert!(addrs.control.ip().is_unspecified(), "{}", addrs.control);
+    let on_loopback = SocketAddr::from(([127, 0, 0, 1], addrs.control.port()));
+    wait_for(
+        d,
+        on_loopback,
+        Duration::from_secs(15),
+        "the daemon to answer",
+        |_| true,
+    );
 }
 
 #[test]
 fn input_from_a_source_not_allowed_is_refused_and_counted() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let ports = free_ports();
-    write_config(d, ports, "[daemon.input]\nallow = [\"10.0.0.0/8\"]\n");
-    let _daemon = spawn(d, "daemon.log", &["daemon", "--config", "rhythm.toml"]);
-    wait_for(d, Duration::from_secs(15), "the daemon to answer", |_| true);
+    let (_robot, robot) = deaf_port();
+    write_config(
+        d,
+        "127.0.0.1:0",
+        &robot,
+        "[daemon.input]\nallow = [\"10.0.0.0/8\"]\n",
+    );
+    let (_daemon, addrs) = start_daemon(d, &[]).expect("the daemon starts");
+    wait_for(
+        d,
+        addrs.control,
+        Duration::from_secs(15),
+        "the daemon to answer",
+        |_| true,
+    );
     let socket = UdpSocket::bind("127.0.0.1:0").unwrap();
     let mut buf = [0u8; rhythm_wire::MAX_DATAGRAM];
     for k in 1..=50u64 {
         let sample = InputSample::new(1, k, k * 10_000_000, &[10.0, 20.0]).unwrap();
         let n = rhythm_wire::Message::encode(&sample, &mut buf).unwrap();
-        socket.send_to(&buf[..n], ("127.0.0.1", ports[0])).unwrap();
+        socket.send_to(&buf[..n], addrs.input).unwrap();
     }
-    let s = wait_for(d, Duration::from_secs(10), "the samples refused", |s| {
-        s["input"]["foreign"].as_u64() == Some(50)
-    });
+    let s = wait_for(
+        d,
+        addrs.control,
+        Duration::from_secs(10),
+        "the samples refused",
+        |s| s["input"]["foreign"].as_u64() == Some(50),
+    );
     let input = &s["ports"]["input"];
     assert_eq!((input[0].as_u64(), input[1].as_u64()), (Some(50), Some(0)));
     assert_eq!(s["demo"], "none", "{s}");

@@ -23,6 +23,15 @@ pub fn files(dir: &Path) -> Vec<String> {
     v
 }
 
+/// The value of `key=VALUE` in a log line.
+pub fn field(line: &str, key: &str) -> String {
+    let at = line
+        .find(&format!(" {key}="))
+        .unwrap_or_else(|| panic!("no `{key}=` in {line}"));
+    let value = &line[at + key.len() + 2..];
+    value.split_whitespace().next().unwrap().to_owned()
+}
+
 /// The repository root (for shipped configuration and examples).
 pub fn repo() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -527,21 +527,17 @@ impl Learner {
             c.locked = c.canonical.locked();
             c.remap = c.canonical.take_remap();
             if c.remap.is_some() {
+                // The tempo's cycles and the fits' kept copies are of the old fundamental.
                 c.tempo.clear();
-            }
-            if c.remap.is_some() {
-                // The copies hold weights of the old fundamental.
                 c.kept = [false; 2];
                 c.since_keep = 0;
+                c.settle = self.delay + 1;
+            } else {
+                c.settle = c.settle.saturating_sub(1);
             }
             c.tempo.push(c.phase, c.locked);
             c.figures.push(self.learn_ticks, c.omega, c.locked, dt);
             c.saw_period |= c.canonical.period().is_some();
-            c.settle = if c.remap.is_some() {
-                self.delay + 1
-            } else {
-                c.settle.saturating_sub(1)
-            };
             c.record(before, omega);
         }
         let out = &self.params.output;

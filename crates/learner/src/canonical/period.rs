@@ -58,6 +58,9 @@ impl Margin {
     }
 }
 
+/// The supervisor evaluates its estimate every this many seconds.
+pub const EVALUATION_INTERVAL: f64 = 0.2;
+
 /// What the supervisor concludes from the last few seconds.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PeriodEstimate {
@@ -140,8 +143,7 @@ impl PeriodSupervisor {
             min_lag,
             threshold,
             margin: Margin::Absolute,
-            // Five times a second.
-            evaluate_every: ((0.2 / dt_dec).round() as usize).max(1),
+            evaluate_every: ((EVALUATION_INTERVAL / dt_dec).round() as usize).max(1),
             since_evaluation: 0,
             dn: vec![0.0; lags].into(),
             estimate: PeriodEstimate {

@@ -17,17 +17,15 @@
 use super::demod::Demodulator;
 use super::fourier::AdaptiveFourier;
 use super::normalize::Normalizer;
-use super::period::{Margin, PeriodEstimate, PeriodSupervisor, ShortPeriods};
+use super::period::{EVALUATION_INTERVAL, Margin, PeriodEstimate, PeriodSupervisor, ShortPeriods};
 use crate::anchor::PeriodMean;
 use crate::params::RobustParams;
 use crate::phase::{wrap, wrap_pi};
 use std::f64::consts::TAU;
 
 /// Gain of the phase tracker, per cycle: slow enough to ignore the oscillator's phase wobble within
-/// a period, fast enough to follow a hand's wandering tempo. Measured on hand-like figure-8s with
-/// ±5 % tempo wander (crates/feed/tests/feed/learned.rs, 16 seeds), replayed shape error mean/max:
-/// 8.4 %/20.7 % at 2 per cycle, 5.7 %/13.7 % at 8, 5.5 %/12.8 % at 20; steady frequency drifts
-/// fare worse the higher it is (tests/robust.rs `SHORT_OF`).
+/// a period, fast enough to follow a hand's wandering tempo; steady frequency drifts fare worse the
+/// higher it is (tests/robust.rs `SHORT_OF`). docs/LEARNER.md has the figures.
 const KAPPA: f64 = 8.0;
 
 /// The windows of the two period supervisors, in periods of the fundamental found: the steady one
@@ -39,6 +37,13 @@ const QUICK_PERIODS: f64 = 1.5;
 /// The steady supervisor forgets its window when the quick one's period differs from its own by
 /// more than this (relative): the tempo changed.
 const NEW_TEMPO: f64 = 0.15;
+
+/// The period in use has settled when it stayed within [`SETTLED_CHANGE`] (relative) from one
+/// evaluation to the next for [`SETTLED_PERIODS`] periods: then the loop is held near it (see
+/// `learn`). A tempo that changes by steps moves it by more; a hand's wander and a steady drift do
+/// not.
+const SETTLED_PERIODS: f64 = 3.0;
+const SETTLED_CHANGE: f64 = 0.02;
 
 /// A gap in the input of this many periods or more restarts the windows (see `restart`).
 const RESTART_AFTER: f64 = 0.125;
@@ -145,6 +150,10 @@ pub struct Robust {
     /// input does not repeat clearly over a period and a half).
     estimate: PeriodEstimate,
     wandering: bool,
+    /// Consecutive evaluations over which the period in use moved by less than
+    /// [`SETTLED_CHANGE`], and that period at the last one.
+    still: usize,
+    last_period: Option<f64>,
     osc: Oscillator,
     /// The phase handed out and its offset from the oscillator's.
     phase: f64,
@@ -224,6 +233,8 @@ impl Robust {
             above: None,
             estimate: PeriodSupervisor::NONE,
             wandering: false,
+            still: 0,
+            last_period: None,
             osc,
             phase: 0.0,
             delta: 0.0,
@@ -297,10 +308,15 @@ impl Robust {
                         *rate += dt * wn * wn * error;
                     }
                     *reference += dt * (2.0 * wn * error + *rate);
-                    // On a wandering input the loop measures each period, the steady supervisor
-                    // the mean period over a few: a loop beyond half the lock tolerance from it
-                    // follows the cycle-to-cycle noise of its own measurement, not the tempo.
-                    if let Some(mean) = self.reference.filter(|_| self.wandering) {
+                    // The loop measures each period, the supervisor the period over a few: a loop
+                    // beyond half the lock tolerance from the supervisor's settled period (or the
+                    // steady one's on wandering input) follows the cycle-to-cycle noise of its own
+                    // measurement, not the tempo. Right after a step of the tempo the loop is
+                    // left to re-seed: held, it would ring about the new period.
+                    let settled = self.estimate.period.is_some_and(|p| {
+                        self.still as f64 * EVALUATION_INTERVAL >= SETTLED_PERIODS * p
+                    });
+                    if let Some(mean) = self.reference.filter(|_| self.wandering || settled) {
                         let band = 0.5 * self.params.lock_tolerance * mean;
                         let clamped = reference.clamp(mean - band, mean + band);
                         if clamped != *reference {
@@ -342,6 +358,13 @@ impl Robust {
             }
             _ => steady,
         };
+        self.still = match (self.estimate.period, self.last_period) {
+            (Some(now), Some(then)) if (now / then - 1.0).abs() < SETTLED_CHANGE => {
+                self.still.saturating_add(1)
+            }
+            _ => 0,
+        };
+        self.last_period = self.estimate.period;
     }
 
     /// The d' below which the estimate in use counts as periodic.
@@ -366,6 +389,8 @@ impl Robust {
         self.short.reset();
         self.above = None;
         self.estimate = PeriodSupervisor::NONE;
+        self.still = 0;
+        self.last_period = None;
         if let Oscillator::Pll {
             demod,
             reference,
@@ -551,7 +576,9 @@ impl Robust {
             }
         }
         // Locked once they have agreed for about a period (at least two evaluations).
-        let needed = e.period.map_or(2, |p| ((p / 0.2).ceil() as usize).max(2));
+        let needed = e
+            .period
+            .map_or(2, |p| ((p / EVALUATION_INTERVAL).ceil() as usize).max(2));
         if self.agreeing >= needed {
             self.locked = true;
             self.ever_locked = true;
@@ -564,7 +591,7 @@ impl Robust {
         {
             // After a seed the supervisor refines it for three periods, no longer: a frequency
             // that drifts would otherwise be re-seeded to its lagging estimate forever.
-            self.refine_left = ((3.0 * TAU / omega / 0.2).ceil() as usize).max(3);
+            self.refine_left = ((3.0 * TAU / omega / EVALUATION_INTERVAL).ceil() as usize).max(3);
         }
         let factor = match (correction, &mut self.osc) {
             (Verdict::Divide(k), Oscillator::Fourier(f)) => {
@@ -625,7 +652,8 @@ impl Robust {
         // The new reading is a multiple of the old frequency, which was itself off by up to the
         // lock tolerance: the supervisor refines it as it refines a seed.
         if self.refine_left == 0 {
-            self.refine_left = ((3.0 * TAU / self.omega_mean / 0.2).ceil() as usize).max(3);
+            self.refine_left =
+                ((3.0 * TAU / self.omega_mean / EVALUATION_INTERVAL).ceil() as usize).max(3);
         }
         // The phase handed out stays where it is; the weights follow (the learner's job).
         self.delta = wrap(self.phase - self.osc.phase());

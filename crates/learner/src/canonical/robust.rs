@@ -504,7 +504,9 @@ impl Robust {
         let mut verdict = self.verdict();
         let e = self.estimate;
         // The first confident period seeds the frequency, however close the guess was, and until
-        // the first lock each better estimate refines the seed.
+        // the first lock each better estimate refines the seed. A refinement of a seed that agrees
+        // is no disagreement: it counts towards the lock (a heart rate that drifts keeps refining).
+        let mut refinement = false;
         if let (Verdict::Agree | Verdict::Doubt, Some(period)) = (verdict, e.period) {
             let fundamental = TAU / period;
             if !self.seeded {
@@ -512,6 +514,7 @@ impl Robust {
             } else if self.refine_left > 0 {
                 self.refine_left -= 1;
                 if (self.omega_mean / fundamental - 1.0).abs() > 0.003 {
+                    refinement = verdict == Verdict::Agree;
                     verdict = Verdict::Reseed(fundamental);
                 }
             }
@@ -532,6 +535,12 @@ impl Robust {
             _ => None,
         };
         match verdict {
+            correction if refinement => {
+                self.apply(correction);
+                self.pending = None;
+                self.agreeing += 1;
+                self.failing = 0;
+            }
             Verdict::Doubt => {
                 self.pending = None;
                 self.agreeing = 0;

@@ -112,7 +112,7 @@ pub struct NetworkConfig {
 impl Default for NetworkConfig {
     fn default() -> Self {
         Self {
-            listen: SocketAddr::from(([127, 0, 0, 1], 7400)),
+            listen: SocketAddr::from(([127, 0, 0, 1], 7310)),
             peer: SocketAddr::from(([127, 0, 0, 1], 0)),
             // The daemon's `daemon.net.joint_state`: it sends no target before it has a state.
             state_to: "127.0.0.1:7302".to_owned(),

@@ -20,6 +20,10 @@ pub struct DaemonArgs {
     /// MCAP file, which Foxglove opens.
     #[arg(long, value_name = "FILE.mcap")]
     pub record: Option<PathBuf>,
+    /// Join the ROS 2 graph as a node (`[daemon.ros2]`): publish /joint_states, the targets and
+    /// the learner's state, learn from /rhythm/demonstration.
+    #[arg(long)]
+    pub ros2: bool,
     #[command(flatten)]
     pub config: ConfigArgs,
 }
@@ -59,8 +63,33 @@ pub fn run(args: DaemonArgs) -> Result<()> {
         record: args.record,
         handle_signals: true,
     };
-    let daemon = Daemon::bind(&config.daemon, &config.learner, options)?;
+    let mut daemon = Daemon::bind(&config.daemon, &config.learner, options)?;
+    let ros2 = &config.daemon.ros2;
+    let node = if args.ros2 || ros2.enabled {
+        let env = std::env::var("ROS_DOMAIN_ID").ok();
+        let settings = rhythm_ros2::Settings {
+            config: ros2.clone(),
+            domain: ros2.domain(env.as_deref())?,
+            dofs: config.daemon.input.dofs.clone(),
+            joint_names: rhythm_robot::JOINT_NAMES.map(str::to_owned).to_vec(),
+        };
+        Some(rhythm_ros2::start(settings, daemon.tap())?)
+    } else {
+        None
+    };
     let summary = daemon.run()?;
+    if let Some(node) = node {
+        let s = node.join();
+        tracing::info!(
+            ticks = s.ticks,
+            publish_errors = s.publish_errors,
+            cpu_us_per_tick = s.publish_cpu_ns as f64 / 1e3 / s.ticks.max(1) as f64,
+            demonstrations = s.demonstrations,
+            refused = s.refused,
+            dropped = s.dropped,
+            "ROS 2 node stopped"
+        );
+    }
     tracing::info!(checkpoints = summary.checkpoints, "stopped");
     if let Some((path, ticks)) = summary.recorded {
         eprintln!("recording: {} ({ticks} ticks)", path.display());

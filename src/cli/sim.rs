@@ -31,7 +31,7 @@ pub struct SimArgs {
     /// the copy built into the binary when the working directory has none.
     #[arg(long = "sim-config", value_name = "FILE")]
     pub sim_config: Option<PathBuf>,
-    /// UDP address to bind: targets and commands come here [network.listen, 127.0.0.1:7400].
+    /// UDP address to bind: targets and commands come here [network.listen, 127.0.0.1:7310].
     #[arg(long, value_name = "ADDR")]
     pub listen: Option<SocketAddr>,
     /// The only sender whose targets are accepted; port 0 for any port of that IP

@@ -12,7 +12,7 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 /// A child process, killed if the test ends early.
-struct Proc(Child);
+pub(crate) struct Proc(pub(crate) Child);
 
 impl Drop for Proc {
     fn drop(&mut self) {
@@ -23,7 +23,7 @@ impl Drop for Proc {
 
 /// `rhythm ARGS` in `dir`, its stderr to `dir/LOG` (with RUST_LOG=info, for the addresses the
 /// processes bound).
-fn spawn(dir: &Path, log: &str, args: &[&str]) -> Proc {
+pub(crate) fn spawn(dir: &Path, log: &str, args: &[&str]) -> Proc {
     let child = Command::new(env!("CARGO_BIN_EXE_rhythm"))
         .args(args)
         .current_dir(dir)
@@ -37,7 +37,7 @@ fn spawn(dir: &Path, log: &str, args: &[&str]) -> Proc {
 
 /// The first line of `dir/LOG` containing `marker`, waiting at most 20 s; `None` if `proc`
 /// ended without writing one.
-fn logged_line(dir: &Path, log: &str, proc: &mut Proc, marker: &str) -> Option<String> {
+pub(crate) fn logged_line(dir: &Path, log: &str, proc: &mut Proc, marker: &str) -> Option<String> {
     let find = || {
         let text = std::fs::read_to_string(dir.join(log)).unwrap_or_default();
         let line = text.lines().find(|l| l.contains(marker)).map(str::to_owned);
@@ -59,14 +59,14 @@ fn logged_line(dir: &Path, log: &str, proc: &mut Proc, marker: &str) -> Option<S
 }
 
 /// The addresses a daemon bound (port 0 in its configuration), from its log.
-struct Addrs {
-    input: SocketAddr,
-    control: SocketAddr,
+pub(crate) struct Addrs {
+    pub(crate) input: SocketAddr,
+    pub(crate) control: SocketAddr,
 }
 
 /// `rhythm daemon --config rhythm.toml ARGS` with its log in `dir/daemon.log`, and the
 /// addresses it bound; `None` if it exited first.
-fn start_daemon(dir: &Path, args: &[&str]) -> Option<(Proc, Addrs)> {
+pub(crate) fn start_daemon(dir: &Path, args: &[&str]) -> Option<(Proc, Addrs)> {
     let mut all = vec!["daemon", "--config", "rhythm.toml"];
     all.extend_from_slice(args);
     let mut daemon = spawn(dir, "daemon.log", &all);
@@ -81,7 +81,7 @@ fn start_daemon(dir: &Path, args: &[&str]) -> Option<(Proc, Addrs)> {
 
 /// A configuration of nothing but the daemon's ports (input and control on port 0, joint states
 /// on `joint_state`, targets to `robot`), its store, and `extra`.
-fn write_config(dir: &Path, joint_state: &str, robot: &str, extra: &str) {
+pub(crate) fn write_config(dir: &Path, joint_state: &str, robot: &str, extra: &str) {
     let text = format!(
         r#"
 [daemon.net]
@@ -98,7 +98,7 @@ dir = "store"
     std::fs::write(dir.join("rhythm.toml"), text).unwrap();
 }
 
-fn status(dir: &Path, control: SocketAddr) -> Option<Value> {
+pub(crate) fn status(dir: &Path, control: SocketAddr) -> Option<Value> {
     let to = control.to_string();
     let out = rhythm(
         dir,
@@ -111,7 +111,7 @@ fn status(dir: &Path, control: SocketAddr) -> Option<Value> {
 }
 
 /// Polls status every 200 ms until `ready` holds; fails after `limit` naming `what`.
-fn wait_for(
+pub(crate) fn wait_for(
     dir: &Path,
     control: SocketAddr,
     limit: Duration,
@@ -175,7 +175,7 @@ fn start(dir: &Path, extra: &str) -> (Addrs, [Proc; 3]) {
     panic!("the daemon could not bind a free joint-state port in five tries");
 }
 
-fn count(s: &Value, path: &[&str]) -> u64 {
+pub(crate) fn count(s: &Value, path: &[&str]) -> u64 {
     path.iter()
         .fold(s, |v, k| &v[*k])
         .as_u64()

@@ -7,5 +7,6 @@ mod learn_cli;
 mod live;
 mod plot_cli;
 mod readme;
+mod ros2;
 mod sim_cli;
 mod support;

@@ -53,6 +53,8 @@ pub struct DaemonConfig {
     pub record: RecordConfig,
     /// Logging to stderr.
     pub log: LogConfig,
+    /// The ROS 2 node (`rhythm daemon --ros2`).
+    pub ros2: Ros2Config,
 }
 
 /// `[daemon.net]`.
@@ -80,7 +82,7 @@ impl Default for NetConfig {
             input: local(7300),
             control: local(7301),
             joint_state: local(7302),
-            robot: local(7400),
+            robot: local(7310),
             max_datagrams_per_tick: 256,
         }
     }
@@ -373,6 +375,111 @@ impl Default for RecordConfig {
     }
 }
 
+/// `[daemon.ros2]`: the ROS 2 node of `rhythm daemon --ros2` (crate `rhythm-ros2`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Ros2Config {
+    /// Run the node (`--ros2` sets it).
+    pub enabled: bool,
+    /// The DDS domain; absent: `ROS_DOMAIN_ID` from the environment, else 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub domain_id: Option<u16>,
+    /// The node's namespace, prefixed to every topic (`/` or empty: none).
+    pub namespace: String,
+    /// The node's name.
+    pub node_name: String,
+    /// Keep all DDS traffic, discovery included, on 127.0.0.1 with multicast off.
+    pub loopback_only: bool,
+    /// `reliable` or `best_effort`, for every topic.
+    pub reliability: Reliability,
+    /// History depth (keep last) of every topic.
+    pub depth: usize,
+    /// Tick records and demonstration samples queued between the loop and the node.
+    pub queue: usize,
+}
+
+/// A topic's DDS reliability.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Reliability {
+    /// Lost samples are repeated (the ROS 2 default; matches every subscriber).
+    Reliable,
+    /// Lost samples stay lost (sensor-data QoS; a reliable subscriber does not match).
+    BestEffort,
+}
+
+impl Default for Ros2Config {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            domain_id: None,
+            namespace: String::new(),
+            node_name: "rhythm".to_owned(),
+            loopback_only: true,
+            reliability: Reliability::Reliable,
+            depth: 10,
+            queue: 256,
+        }
+    }
+}
+
+/// The highest DDS domain whose ports fit UDP (7400 + 250 · domain + 11 + 2 · participant).
+pub const MAX_DOMAIN_ID: u16 = 232;
+
+impl Ros2Config {
+    /// The domain: `domain_id`, else `ROS_DOMAIN_ID` (`env`), else 0.
+    pub fn domain(&self, env: Option<&str>) -> Result<u16, ConfigError> {
+        let domain = match (self.domain_id, env.map(str::trim)) {
+            (Some(d), _) => d,
+            (None, None | Some("")) => 0,
+            (None, Some(text)) => text.parse().map_err(|_| {
+                invalid(
+                    "ros2.domain_id",
+                    format!(
+                        "ROS_DOMAIN_ID is `{}`, not a domain number 0..={MAX_DOMAIN_ID}",
+                        text.escape_debug()
+                    ),
+                )
+            })?,
+        };
+        if domain > MAX_DOMAIN_ID {
+            return Err(invalid(
+                "ros2.domain_id",
+                format!("{domain} is beyond {MAX_DOMAIN_ID}, the last domain whose ports fit UDP"),
+            ));
+        }
+        Ok(domain)
+    }
+
+    /// Checks the values that do not depend on the environment.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let name_ok = |s: &str| {
+            s.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
+                && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+        };
+        if !name_ok(&self.node_name) {
+            return Err(invalid(
+                "ros2.node_name",
+                "must start with a letter and hold only letters, digits and `_`",
+            ));
+        }
+        let ns = self.namespace.trim_start_matches('/');
+        if !ns.is_empty() && !ns.split('/').all(name_ok) {
+            return Err(invalid(
+                "ros2.namespace",
+                "must be `/` or empty, or names of letters, digits and `_` joined by `/`",
+            ));
+        }
+        if self.depth == 0 || self.depth > 10_000 {
+            return Err(invalid("ros2.depth", "must be 1..=10000"));
+        }
+        if self.queue == 0 || self.queue > 65_536 {
+            return Err(invalid("ros2.queue", "must be 1..=65536"));
+        }
+        self.domain(None).map(drop)
+    }
+}
+
 /// Log line format.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -415,6 +522,7 @@ fn parse_all(networks: &[String]) -> Vec<IpNet> {
 impl DaemonConfig {
     /// Checks every value; `dt` is the learner's tick, which is also the loop's period.
     pub fn validate(&self, dt: f64) -> Result<(), ConfigError> {
+        self.ros2.validate()?;
         let n = self.input.dofs.len();
         if !(1..=MAX_DOF).contains(&n) {
             return Err(invalid(
@@ -704,7 +812,7 @@ mod tests {
         c.input.allow = vec![];
         assert_eq!(c.validate(0.01).unwrap_err().key, "input.allow");
         let mut c = DaemonConfig::default();
-        c.robot.control = "sim:7400".into();
+        c.robot.control = "sim:7310".into();
         assert_eq!(c.validate(0.01).unwrap_err().key, "robot.control");
         let mut c = DaemonConfig::default();
         assert_eq!(c.robot_control().unwrap(), c.net.robot);
@@ -726,5 +834,51 @@ mod tests {
     fn unknown_keys_are_rejected() {
         let e = serde_json::from_str::<DaemonConfig>(r#"{"loop": {"spin": 1}}"#).unwrap_err();
         assert!(e.to_string().contains("spin"), "{e}");
+    }
+
+    #[test]
+    fn ros2_domain_comes_from_the_key_then_the_environment_then_zero() {
+        let mut c = Ros2Config::default();
+        assert_eq!(c.domain(None).unwrap(), 0);
+        assert_eq!(c.domain(Some(" 7 ")).unwrap(), 7);
+        assert_eq!(c.domain(Some("")).unwrap(), 0);
+        assert_eq!(c.domain(Some("seven")).unwrap_err().key, "ros2.domain_id");
+        assert_eq!(c.domain(Some("233")).unwrap_err().key, "ros2.domain_id");
+        c.domain_id = Some(3);
+        assert_eq!(c.domain(Some("7")).unwrap(), 3);
+        c.domain_id = Some(MAX_DOMAIN_ID + 1);
+        assert_eq!(c.validate().unwrap_err().key, "ros2.domain_id");
+    }
+
+    #[test]
+    fn ros2_names_and_sizes_are_checked() {
+        let check = |f: &dyn Fn(&mut Ros2Config)| {
+            let mut c = Ros2Config::default();
+            f(&mut c);
+            c.validate().map_err(|e| e.key)
+        };
+        assert_eq!(check(&|_| {}), Ok(()));
+        assert_eq!(check(&|c| c.namespace = "/lab/arm_1".into()), Ok(()));
+        assert_eq!(check(&|c| c.namespace = "/".into()), Ok(()));
+        assert_eq!(
+            check(&|c| c.namespace = "/lab//arm".into()),
+            Err("ros2.namespace".into())
+        );
+        assert_eq!(
+            check(&|c| c.namespace = "/1lab".into()),
+            Err("ros2.namespace".into())
+        );
+        assert_eq!(
+            check(&|c| c.node_name = "rhythm-1".into()),
+            Err("ros2.node_name".into())
+        );
+        assert_eq!(check(&|c| c.depth = 0), Err("ros2.depth".into()));
+        assert_eq!(check(&|c| c.queue = 0), Err("ros2.queue".into()));
+        let text = r#"{"enabled": true, "domain_id": 5, "reliability": "best_effort"}"#;
+        let c: Ros2Config = serde_json::from_str(text).unwrap();
+        assert_eq!(
+            (c.domain_id, c.reliability),
+            (Some(5), Reliability::BestEffort)
+        );
     }
 }

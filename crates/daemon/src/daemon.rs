@@ -133,6 +133,7 @@ pub struct Daemon {
     learner: Box<Learner>,
     params: LearnerParams,
     options: Options,
+    tap: Option<crate::tap::LoopTap>,
 }
 
 fn bind(what: &'static str, key: &'static str, addr: SocketAddr) -> Result<UdpSocket, DaemonError> {
@@ -235,7 +236,16 @@ impl Daemon {
             learner: Box::new(learner),
             params,
             options,
+            tap: None,
         })
+    }
+
+    /// A side link for a bridge (the ROS 2 node): each tick's record out and input samples in,
+    /// `daemon.ros2.queue` deep. The loop never waits on it.
+    pub fn tap(&mut self) -> crate::tap::Tap {
+        let (tap, link) = crate::tap::channel(self.config.ros2.queue);
+        self.tap = Some(link);
+        tap
     }
 
     /// The bound addresses.
@@ -274,6 +284,7 @@ impl Daemon {
             learner,
             params,
             options,
+            tap,
         } = self;
         let settings = Settings::new(&config, params.dt);
         let timing = Timing {
@@ -323,6 +334,10 @@ impl Daemon {
             snapshots,
             kernel_timestamps,
         });
+        let shell = match tap {
+            Some(tap) => shell.with_tap(tap),
+            None => shell,
+        };
         let loop_thread = std::thread::Builder::new()
             .name("rhythm-loop".into())
             .spawn(move || runtime::run(shell, timing))

@@ -92,6 +92,7 @@ pub mod runtime;
 pub mod schedule;
 pub mod snapshot;
 pub mod status;
+pub mod tap;
 pub mod watch;
 
 pub use config::{ConfigError, DaemonConfig};

@@ -19,6 +19,7 @@ use crate::rt;
 use crate::schedule::{Schedule, Wake};
 use crate::snapshot::Snapshot;
 use crate::status::{LoopReport, LoopStats, PortCounters};
+use crate::tap::LoopTap;
 
 /// Why a snapshot of the learner is taken.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -170,6 +171,7 @@ pub struct LoopShell {
     record: Option<Sender<TickRecord>>,
     record_sent: u64,
     record_dropped: u64,
+    tap: Option<LoopTap>,
     pool: Vec<Snapshot>,
     buf: Box<[u8; MAX_DATAGRAM]>,
     scratch: Box<TickRecord>,
@@ -226,6 +228,7 @@ impl LoopShell {
             record: parts.record,
             record_sent: 0,
             record_dropped: 0,
+            tap: None,
             pool: parts.snapshots,
             buf: Box::new([0; MAX_DATAGRAM]),
             scratch: Box::default(),
@@ -234,6 +237,13 @@ impl LoopShell {
             fifo: false,
             kernel_timestamps: parts.kernel_timestamps,
         }
+    }
+
+    /// Feeds `tap` too: each tick's record goes out on it and its samples are learned like
+    /// input datagrams.
+    pub fn with_tap(mut self, tap: LoopTap) -> Self {
+        self.tap = Some(tap);
+        self
     }
 
     /// The core.
@@ -258,6 +268,7 @@ impl LoopShell {
             0
         };
         self.drain_input(now, wall_minus_mono);
+        self.drain_tap(now);
         self.drain_robot(now, wall_minus_mono);
         let flow = self.apply_commands(now);
         let out = self.controller.tick(&wake);
@@ -296,9 +307,11 @@ impl LoopShell {
             self.snapshot(None, Purpose::Shutdown);
             let _ = self.events.try_send(LoopEvent::Stopped);
         }
-        if let Some(record) = &self.record {
+        if self.record.is_some() || self.tap.is_some() {
             self.controller.record(&wake, &out, now, &mut self.scratch);
             self.scratch.exec_ns = clock().saturating_sub(now);
+        }
+        if let Some(record) = &self.record {
             match record.try_send(*self.scratch) {
                 Ok(()) => self.record_sent += 1,
                 Err(TrySendError::Full(_)) => self.record_dropped += 1,
@@ -307,7 +320,23 @@ impl LoopShell {
                 }
             }
         }
+        if let Some(tap) = &mut self.tap {
+            tap.offer(&self.scratch);
+        }
         flow
+    }
+
+    fn drain_tap(&mut self, now: u64) {
+        let Some(tap) = &mut self.tap else {
+            return;
+        };
+        for _ in 0..self.max_per_tick {
+            let Some(arrived) = tap.take() else {
+                break;
+            };
+            self.controller
+                .on_input(arrived.arrival_ns.min(now), &arrived.sample);
+        }
     }
 
     fn arrival(&self, now: u64, stamp: Option<u64>, wall_minus_mono: u64) -> u64 {
@@ -470,6 +499,7 @@ impl LoopShell {
             robot: self.robot_counters,
             record_sent: self.record_sent,
             record_dropped: self.record_dropped,
+            tap: self.tap.as_ref().map(LoopTap::counters),
             fifo: self.fifo,
             uptime_ns: self.started.map_or(0, |s| now.saturating_sub(s)),
         }

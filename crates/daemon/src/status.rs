@@ -170,6 +170,8 @@ pub struct LoopReport {
     pub record_sent: u64,
     /// Dropped ticks.
     pub record_dropped: u64,
+    /// The side link to a bridge (the ROS 2 node), when there is one.
+    pub tap: Option<crate::tap::TapCounters>,
     /// Whether the loop runs SCHED_FIFO.
     pub fifo: bool,
     /// Time since the loop started (ns).
@@ -307,6 +309,13 @@ impl LoopReport {
             "record": {"ticks": self.record_sent, "dropped": self.record_dropped},
             "checkpoints": checkpoints,
         });
+        let mut value = value;
+        if let (Some(t), Some(object)) = (self.tap, value.as_object_mut()) {
+            object.insert(
+                "ros2".to_owned(),
+                json!({"ticks": t.sent, "dropped": t.dropped, "samples": t.samples}),
+            );
+        }
         fit(value)
     }
 }
@@ -316,7 +325,7 @@ impl LoopReport {
 fn fit(mut value: Value) -> String {
     let mut text = value.to_string();
     for section in [
-        "input", "tracking", "learner", "targets", "record", "ports", "robot",
+        "ros2", "input", "tracking", "learner", "targets", "record", "ports", "robot",
     ] {
         if text.len() <= rhythm_wire::TEXT_CAPACITY {
             break;
@@ -415,6 +424,7 @@ mod tests {
             send_errors: big,
         };
         LoopReport {
+            tap: None,
             core,
             timing: LoopSummary {
                 ticks: big,

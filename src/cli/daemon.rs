@@ -72,6 +72,7 @@ pub fn run(args: DaemonArgs) -> Result<()> {
             domain: ros2.domain(env.as_deref())?,
             dofs: config.daemon.input.dofs.clone(),
             joint_names: rhythm_robot::JOINT_NAMES.map(str::to_owned).to_vec(),
+            period_ns: (config.learner.dt * 1e9).round() as u64,
         };
         Some(rhythm_ros2::start(settings, daemon.tap())?)
     } else {

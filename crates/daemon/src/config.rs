@@ -396,6 +396,9 @@ pub struct Ros2Config {
     pub depth: usize,
     /// Tick records and demonstration samples queued between the loop and the node.
     pub queue: usize,
+    /// Take mode switches from `rhythm/set_mode` (`std_msgs/msg/String`). A ROS 2 graph has no
+    /// authentication without SROS2: anyone on it could then switch the arm's mode.
+    pub control: bool,
 }
 
 /// A topic's DDS reliability.
@@ -419,6 +422,7 @@ impl Default for Ros2Config {
             reliability: Reliability::Reliable,
             depth: 10,
             queue: 256,
+            control: false,
         }
     }
 }

@@ -337,6 +337,16 @@ impl LoopShell {
             self.controller
                 .on_input(arrived.arrival_ns.min(now), &arrived.sample);
         }
+        // One mode switch a tick at most, as `rhythm ctl mode` applies it.
+        if let Some(mode) = self.tap.as_mut().and_then(LoopTap::take_mode) {
+            let outcome = self.controller.set_mode(mode);
+            if outcome.checkpoint {
+                self.snapshot(None, Purpose::Checkpoint);
+            }
+            if let Some(tap) = &mut self.tap {
+                tap.count_mode(outcome.code == rhythm_wire::ReplyCode::Ok);
+            }
+        }
     }
 
     fn arrival(&self, now: u64, stamp: Option<u64>, wall_minus_mono: u64) -> u64 {

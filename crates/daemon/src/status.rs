@@ -313,7 +313,8 @@ impl LoopReport {
         if let (Some(t), Some(object)) = (self.tap, value.as_object_mut()) {
             object.insert(
                 "ros2".to_owned(),
-                json!({"ticks": t.sent, "dropped": t.dropped, "samples": t.samples}),
+                json!({"ticks": t.sent, "dropped": t.dropped, "samples": t.samples,
+                       "modes": [t.modes, t.modes_refused]}),
             );
         }
         fit(value)

@@ -4,11 +4,12 @@
 //! The loop offers each tick's [`TickRecord`] with `try_send`, as it does to the recorder, and
 //! counts the ones a full queue refuses; it takes at most `max_datagrams_per_tick` samples a tick
 //! with `try_recv` and hands each to the controller exactly as a decoded `InputSample` datagram,
-//! with the arrival time the bridge stamped on reception. A stalled or absent bridge costs the
-//! loop one failed `try_send` a tick.
+//! with the arrival time the bridge stamped on reception; and at most one mode switch a tick,
+//! applied as `rhythm ctl mode` applies it. A stalled or absent bridge costs the loop one failed
+//! `try_send` a tick.
 
 use crossbeam_channel::{Receiver, Sender, TrySendError};
-use rhythm_wire::InputSample;
+use rhythm_wire::{InputSample, Mode};
 
 use crate::controller::TickRecord;
 
@@ -28,6 +29,8 @@ pub struct Tap {
     pub ticks: Receiver<TickRecord>,
     /// Samples for the learner.
     pub samples: Sender<Arrived>,
+    /// Mode switches (only a bridge that takes control sends them).
+    pub modes: Sender<Mode>,
 }
 
 /// The loop's end.
@@ -35,6 +38,7 @@ pub struct Tap {
 pub struct LoopTap {
     ticks: Sender<TickRecord>,
     samples: Receiver<Arrived>,
+    modes: Receiver<Mode>,
     counters: TapCounters,
 }
 
@@ -47,20 +51,27 @@ pub struct TapCounters {
     pub dropped: u64,
     /// Samples taken into the learner's input.
     pub samples: u64,
+    /// Mode switches applied.
+    pub modes: u64,
+    /// Mode switches the controller refused (e.g. replay before anything was learned).
+    pub modes_refused: u64,
 }
 
 /// A tap whose tick queue holds `queue` records and sample queue `queue` samples.
 pub fn channel(queue: usize) -> (Tap, LoopTap) {
     let (ticks_tx, ticks_rx) = crossbeam_channel::bounded(queue);
     let (samples_tx, samples_rx) = crossbeam_channel::bounded(queue);
+    let (modes_tx, modes_rx) = crossbeam_channel::bounded(16);
     (
         Tap {
             ticks: ticks_rx,
             samples: samples_tx,
+            modes: modes_tx,
         },
         LoopTap {
             ticks: ticks_tx,
             samples: samples_rx,
+            modes: modes_rx,
             counters: TapCounters::default(),
         },
     )
@@ -82,6 +93,20 @@ impl LoopTap {
         let arrived = self.samples.try_recv().ok()?;
         self.counters.samples += 1;
         Some(arrived)
+    }
+
+    /// The next waiting mode switch, if any; never blocks.
+    pub fn take_mode(&mut self) -> Option<Mode> {
+        self.modes.try_recv().ok()
+    }
+
+    /// Counts a mode switch as applied or refused.
+    pub fn count_mode(&mut self, applied: bool) {
+        if applied {
+            self.counters.modes += 1;
+        } else {
+            self.counters.modes_refused += 1;
+        }
     }
 
     /// The counters.

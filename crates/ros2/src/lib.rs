@@ -8,6 +8,7 @@
 //! | `rhythm/clocks` | `std_msgs/msg/Float64MultiArray` | out, each tick: Ω (rad/s), Φ (rad), locked (1/0) per clock |
 //! | `rhythm/mode` | `std_msgs/msg/String` | out, each tick: `learn`, `replay`, `hold` |
 //! | `rhythm/demonstration` | `std_msgs/msg/Float64MultiArray` | in: one value per DOF, in `daemon.input.dofs` order |
+//! | `rhythm/set_mode` | `std_msgs/msg/String` | in, with `daemon.ros2.control` only: `learn`, `replay`, `hold` |
 //!
 //! Topics sit under `daemon.ros2.namespace`; joint names are the robot model's. The node's threads
 //! are fed by the loop's tap ([`rhythm_daemon::tap`]) and never hold the loop up.

@@ -3,7 +3,10 @@
 //!
 //! Neither thread is the loop's: the loop offers each tick with `try_send` and takes samples with
 //! `try_recv` ([`rhythm_daemon::tap`]); a stalled or absent ROS graph fills a queue, and the loop
-//! drops and counts, never waits.
+//! drops and counts, never waits. Nor does the loop ever wake the node: the publishing thread
+//! never blocks on the queue (a blocked receiver would make each `try_send` a futex wake-up of
+//! another CPU, which costs the loop's tick tens of µs on a virtual machine); it sleeps to
+//! [`PICK_UP_NS`] after each tick's deadline and takes what the loop has offered.
 
 use std::net::{IpAddr, Ipv4Addr};
 use std::sync::Arc;
@@ -39,6 +42,9 @@ pub mod topic {
     pub const MODE: &str = "rhythm/mode";
     /// Demonstration in, `std_msgs/msg/Float64MultiArray`, one value per DOF.
     pub const DEMONSTRATION: &str = "rhythm/demonstration";
+    /// Mode switches in (with `daemon.ros2.control`), `std_msgs/msg/String`: `learn`, `replay`,
+    /// `hold`.
+    pub const SET_MODE: &str = "rhythm/set_mode";
 }
 
 /// Why the node could not start.
@@ -128,6 +134,10 @@ pub fn topic_name(ns: &str, topic: &str) -> Result<Name, Ros2Error> {
     })
 }
 
+/// How long after a tick's deadline the publishing thread looks for its record: the loop's tick
+/// has normally finished by then (its work is 0.1–0.3 ms).
+pub const PICK_UP_NS: u64 = 500_000;
+
 /// What the node is started with.
 #[derive(Debug, Clone)]
 pub struct Settings {
@@ -139,6 +149,8 @@ pub struct Settings {
     pub dofs: Vec<DofSource>,
     /// The robot's joint names, by joint index.
     pub joint_names: Vec<String>,
+    /// The loop's period (ns): when to look for the next tick.
+    pub period_ns: u64,
 }
 
 /// What the node did, when it has stopped.
@@ -156,6 +168,10 @@ pub struct Stats {
     pub refused: u64,
     /// Samples a full queue to the loop refused.
     pub dropped: u64,
+    /// Mode switches passed to the loop.
+    pub modes: u64,
+    /// Mode words refused (not `learn`, `replay` or `hold`) or dropped by a full queue.
+    pub modes_refused: u64,
 }
 
 /// A running node.
@@ -176,6 +192,8 @@ impl RunningNode {
             demonstrations: subscribed.demonstrations,
             refused: subscribed.refused,
             dropped: subscribed.dropped,
+            modes: subscribed.modes,
+            modes_refused: subscribed.modes_refused,
             ..published
         }
     }
@@ -211,6 +229,11 @@ pub fn start(settings: Settings, tap: Tap) -> Result<RunningNode, Ros2Error> {
     let t_clocks = topic(topic::CLOCKS, float64_multi_array_type())?;
     let t_mode = topic(topic::MODE, string_type())?;
     let t_demo = topic(topic::DEMONSTRATION, float64_multi_array_type())?;
+    let t_set_mode = if settings.config.control {
+        Some(topic(topic::SET_MODE, string_type())?)
+    } else {
+        None
+    };
     let publishers = Publishers {
         joint_states: node
             .create_publisher(&t_states, None)
@@ -228,14 +251,26 @@ pub fn start(settings: Settings, tap: Tap) -> Result<RunningNode, Ros2Error> {
     let demo: Subscription<Float64MultiArray> = node
         .create_subscription(&t_demo, None)
         .map_err(|e| create("the demonstration subscription")(e.to_string()))?;
+    let set_mode: Option<Subscription<StringMsg>> = match &t_set_mode {
+        Some(t) => Some(
+            node.create_subscription(t, None)
+                .map_err(|e| create("the set_mode subscription")(e.to_string()))?,
+        ),
+        None => None,
+    };
     tracing::info!(
         domain = settings.domain, namespace = %ns, loopback_only = settings.config.loopback_only,
         "ROS 2 node running"
     );
 
     let stop = Arc::new(AtomicBool::new(false));
-    let Tap { ticks, samples } = tap;
+    let Tap {
+        ticks,
+        samples,
+        modes,
+    } = tap;
     let joint_names = settings.joint_names.clone();
+    let period_ns = settings.period_ns.max(1_000_000);
     let stop_pub = stop.clone();
     let publisher = std::thread::Builder::new()
         .name("rhythm-ros2-pub".into())
@@ -247,7 +282,26 @@ pub fn start(settings: Settings, tap: Tap) -> Result<RunningNode, Ros2Error> {
             let wall_minus_mono = rt::realtime_ns().wrapping_sub(rt::monotonic_ns());
             let cpu0 = rt::thread_cpu_ns();
             let mut stats = Stats::default();
-            for record in ticks.iter() {
+            // When to look next, and how long to wait when the record is not there yet (doubling
+            // up to a period while the loop is silent).
+            let mut next = rt::monotonic_ns();
+            let mut wait = period_ns / 8;
+            loop {
+                let record = match ticks.try_recv() {
+                    Ok(record) => record,
+                    Err(crossbeam_channel::TryRecvError::Empty) => {
+                        rt::sleep_until(next);
+                        next = rt::monotonic_ns().saturating_add(wait);
+                        wait = wait.saturating_mul(2).min(period_ns);
+                        continue;
+                    }
+                    Err(crossbeam_channel::TryRecvError::Disconnected) => break,
+                };
+                next = record
+                    .time_ns
+                    .saturating_add(period_ns)
+                    .saturating_add(PICK_UP_NS);
+                wait = period_ns / 8;
                 let stamp = Time::from_ns(record.time_ns.wrapping_add(wall_minus_mono));
                 let errors = publish(&publishers, &record, stamp, &joint_names);
                 stats.ticks += 1;
@@ -267,7 +321,7 @@ pub fn start(settings: Settings, tap: Tap) -> Result<RunningNode, Ros2Error> {
     let dofs = settings.dofs.clone();
     let subscriber = std::thread::Builder::new()
         .name("rhythm-ros2-sub".into())
-        .spawn(move || subscribe(demo, &dofs, &samples, &stop_sub))
+        .spawn(move || subscribe(demo, set_mode, &dofs, &samples, &modes, &stop_sub))
         .map_err(|e| Ros2Error::Thread(e.to_string()))?;
     Ok(RunningNode {
         publisher,
@@ -348,8 +402,10 @@ fn publish(p: &Publishers, record: &TickRecord, stamp: Time, names: &[String]) -
 
 fn subscribe(
     mut demo: Subscription<Float64MultiArray>,
+    mut set_mode: Option<Subscription<StringMsg>>,
     dofs: &[DofSource],
     samples: &crossbeam_channel::Sender<Arrived>,
+    modes: &crossbeam_channel::Sender<rhythm_wire::Mode>,
     stop: &AtomicBool,
 ) -> Stats {
     use rustdds::mio1::{Events, Interest, Poll, Token};
@@ -358,8 +414,11 @@ fn subscribe(
     let mut out = Vec::new();
     let poll = Poll::new().and_then(|poll| {
         poll.registry()
-            .register(&mut demo, Token(0), Interest::READABLE)
-            .map(|()| poll)
+            .register(&mut demo, Token(0), Interest::READABLE)?;
+        if let Some(s) = &mut set_mode {
+            poll.registry().register(s, Token(1), Interest::READABLE)?;
+        }
+        Ok(poll)
     });
     let mut poll = match poll {
         Ok(poll) => poll,
@@ -369,6 +428,7 @@ fn subscribe(
         }
     };
     let mut events = Events::with_capacity(8);
+    let mut mode_log = rhythm_daemon::control::RateLimit::new(Duration::from_secs(1));
     while !stop.load(Ordering::Relaxed) {
         if poll
             .poll(&mut events, Some(Duration::from_millis(100)))
@@ -408,6 +468,27 @@ fn subscribe(
                     stats.refused += 1;
                     break;
                 }
+            }
+        }
+        while let Some(Ok(Some((msg, _info)))) = set_mode.as_ref().map(Subscription::take) {
+            let word = msg.data.trim();
+            let sent = rhythm_daemon::daemon::parse_mode(word).map(|m| modes.try_send(m).is_ok());
+            if sent == Some(true) {
+                stats.modes += 1;
+            } else {
+                stats.modes_refused += 1;
+            }
+            if let Some(held) = mode_log.allow(std::time::Instant::now()) {
+                let what = match sent {
+                    Some(true) => "passed to the loop",
+                    Some(false) => "dropped: switches arrive faster than one a tick",
+                    None => "refused: not learn, replay or hold",
+                };
+                tracing::info!(
+                    "ROS 2: {} `{}` {what} ({held} more held back from the log)",
+                    topic::SET_MODE,
+                    word.escape_debug()
+                );
             }
         }
     }

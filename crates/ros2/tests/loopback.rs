@@ -38,6 +38,7 @@ fn settings(domain: u16, namespace: &str) -> Settings {
         domain,
         dofs: vec![dof("x", 0), dof("y", 1)],
         joint_names: rhythm_robot::JOINT_NAMES.map(str::to_owned).to_vec(),
+        period_ns: 10_000_000,
     }
 }
 
@@ -216,4 +217,39 @@ fn every_tick_the_queue_took_is_published_even_with_nobody_listening() {
     assert!(counters.sent >= 256, "{counters:?}");
     assert_eq!(stats.ticks, counters.sent, "{stats:?} {counters:?}");
     assert_eq!(stats.publish_errors, 0, "{stats:?}");
+}
+
+#[test]
+fn with_control_a_mode_word_reaches_the_loop_and_a_bad_one_is_refused() {
+    let domain = domain(2);
+    let (tap, mut link) = rhythm_daemon::tap::channel(64);
+    let mut s = settings(domain, "");
+    s.config.control = true;
+    let node = start(s, tap).expect("the node starts");
+    let ctx = context(domain, true).unwrap();
+    let mut peer = ctx
+        .new_node(
+            NodeName::new("/", "operator").unwrap(),
+            NodeOptions::new().enable_rosout(false),
+        )
+        .unwrap();
+    let t = peer
+        .create_topic(
+            &topic_name("/", topic::SET_MODE).unwrap(),
+            string_type(),
+            &QosProfile::publisher_default(),
+        )
+        .unwrap();
+    let set_mode = peer.create_publisher::<StringMsg>(&t, None).unwrap();
+    let word = |w: &str| StringMsg { data: w.to_owned() };
+    // Until discovery has matched them, words may be lost: repeat a bad one, then a good one.
+    let mode = within("a mode switch", || {
+        set_mode.publish(word("dance")).unwrap();
+        set_mode.publish(word(" hold ")).unwrap();
+        link.take_mode()
+    });
+    assert_eq!(mode, Mode::Hold);
+    drop(link);
+    let stats = node.join();
+    assert!(stats.modes >= 1 && stats.modes_refused >= 1, "{stats:?}");
 }

@@ -142,6 +142,11 @@ pub struct TimingConfig {
     pub realtime: bool,
     /// SCHED_FIFO priority, 1–99.
     pub fifo_priority: i32,
+    /// Refuse to start when SCHED_FIFO is not granted (needs `realtime`).
+    pub require_realtime: bool,
+    /// Pin the loop thread to this CPU (absent: wherever the kernel places it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cpu: Option<usize>,
 }
 
 impl Default for TimingConfig {
@@ -152,6 +157,8 @@ impl Default for TimingConfig {
             catch_up_cap_ms: 200,
             realtime: true,
             fifo_priority: 80,
+            require_realtime: false,
+            cpu: None,
         }
     }
 }
@@ -469,6 +476,12 @@ impl SimConfig {
         }
         if !(1..=99).contains(&t.fifo_priority) {
             return invalid("timing.fifo_priority", "must be in 1..=99");
+        }
+        if t.require_realtime && !t.realtime {
+            return invalid(
+                "timing.require_realtime",
+                "needs timing.realtime = true (real time that is not asked for cannot be required)",
+            );
         }
         let g = &self.targets;
         if !(1..=1000).contains(&g.period_ms) {

@@ -16,11 +16,10 @@
 //!   reference), [`faults`] (seeded drop, delay, duplicate, reorder; pause and push schedules),
 //!   [`report`] (the statistics as JSON); lateness percentiles in `rhythm_histogram`.
 //! * [`session`]: which sender's targets are followed (one at a time).
-//! * [`runtime`]: the socket, the real (or an injected) [`runtime::Clock`], the 1 kHz loop on
-//!   absolute deadlines with catch-up after pauses, and the command server.
+//! * [`runtime`]: the socket, the real (or an injected) [`Clock`] of `rhythm_rt`, the 1 kHz
+//!   loop on absolute deadlines with catch-up after pauses, and the command server; its
+//!   real-time scheduling and signals are `rhythm_rt`'s.
 //! * [`config`]: `config/sim.toml` and `--set` overrides.
-//! * [`sys`]: the Linux calls (clock_nanosleep, SCHED_FIFO, mlockall, timer slack, signals), the
-//!   crate's only `unsafe` code.
 //!
 //! ```
 //! use rhythm_robot::RobotModel;
@@ -53,14 +52,14 @@ pub mod runtime;
 pub mod servo;
 pub mod session;
 pub mod simulator;
-pub mod sys;
 pub mod time;
 
 pub use config::{ConfigError, SimConfig, SimConfigFile};
 pub use faults::{FaultInjector, FaultProfile, PushSpec};
 pub use interp::Interpolation;
 pub use report::Report;
-pub use runtime::{Clock, MonotonicClock, Pacer, Runtime, RuntimeError};
+pub use rhythm_rt::{Clock, MonotonicClock};
+pub use runtime::{Pacer, Runtime, RuntimeError};
 pub use session::{Admission, Senders};
 pub use simulator::{Phase, SESSION_JUMP, SimError, SimParams, SimStats, Simulator, TargetOutcome};
 pub use time::SimTime;

@@ -63,55 +63,15 @@ use crate::faults::{FaultInjector, PauseSchedule, PushSchedule};
 use crate::report::{FaultNames, Injected, LoopReport, Rejected, Report, Rounded, Scheduling};
 use crate::session::{Admission, Senders};
 use crate::simulator::{Phase, SimError, Simulator};
-use crate::sys;
 use crate::time::{STEP, STEP_NS, SimTime};
 use rhythm_histogram::Histogram;
+use rhythm_rt::{Clock, MonotonicClock};
 
 /// Capacity of each fault injector's queue.
 const INJECTOR_CAPACITY: usize = 256;
 
 /// A datagram held back for reordering goes anyway after this long without a successor.
 const REORDER_MAX_HOLD: Duration = Duration::from_millis(50);
-
-/// A monotonic clock the loop sleeps on. [`MonotonicClock`] is the real one; tests may drive
-/// the loop with their own.
-pub trait Clock: Send {
-    /// Time since the clock's epoch; never decreases.
-    fn now(&self) -> Duration;
-    /// Returns once [`now`](Self::now) has reached `deadline` (at once if it has).
-    fn sleep_until(&mut self, deadline: Duration);
-}
-
-/// CLOCK_MONOTONIC: sleeps with `clock_nanosleep(TIMER_ABSTIME)` until `spin` before the
-/// deadline, then spins.
-#[derive(Debug, Clone, Copy)]
-pub struct MonotonicClock {
-    spin: Duration,
-}
-
-impl MonotonicClock {
-    /// A clock that spins the last `spin` before each deadline.
-    pub fn new(spin: Duration) -> Self {
-        Self { spin }
-    }
-}
-
-impl Clock for MonotonicClock {
-    fn now(&self) -> Duration {
-        sys::monotonic_now()
-    }
-
-    fn sleep_until(&mut self, deadline: Duration) {
-        if let Some(early) = deadline.checked_sub(self.spin)
-            && early > self.now()
-        {
-            sys::sleep_until(early);
-        }
-        while self.now() < deadline {
-            std::hint::spin_loop();
-        }
-    }
-}
 
 /// What a wake-up must do, from [`Pacer::plan`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -186,6 +146,9 @@ pub enum RuntimeError {
     /// The configuration is invalid.
     #[error(transparent)]
     Config(#[from] ConfigError),
+    /// Real-time scheduling was required and refused.
+    #[error(transparent)]
+    Realtime(#[from] rhythm_rt::RealtimeRefused),
     /// The simulator rejected its parameters.
     #[error(transparent)]
     Sim(#[from] SimError),
@@ -285,11 +248,11 @@ impl Runtime<MonotonicClock> {
     /// Binds `config.network.listen` and builds the simulator of `model`, on the real clock.
     pub fn bind(model: &RobotModel, config: &SimConfig) -> Result<Self, RuntimeError> {
         let spin = Duration::from_micros(u64::from(config.timing.spin_us));
-        Self::with_clock(model, config, MonotonicClock::new(spin))
+        Self::with_clock(model, config, MonotonicClock::since_boot().spinning(spin))
     }
 }
 
-impl<C: Clock + 'static> Runtime<C> {
+impl<C: Clock + Send + 'static> Runtime<C> {
     /// Binds `config.network.listen` and builds the simulator of `model`, on `clock`.
     pub fn with_clock(
         model: &RobotModel,
@@ -361,7 +324,7 @@ impl<C: Clock + 'static> Runtime<C> {
     /// Runs the loop on the calling thread until `stop` is set or a `Shutdown` command comes;
     /// returns the final report.
     pub fn run(mut self, stop: &AtomicBool) -> Result<Report, RuntimeError> {
-        self.scheduling = self.enter_realtime();
+        self.scheduling = self.enter_realtime()?;
         let mut pacer = Pacer::new(
             self.clock.now(),
             Duration::from_micros(u64::from(self.config.timing.phase_offset_us)),
@@ -390,7 +353,7 @@ impl<C: Clock + 'static> Runtime<C> {
     }
 
     /// Starts [`run`](Self::run) on its own thread, named `rhythm-sim`; `stop` is an
-    /// `Arc<AtomicBool>` or a `&'static AtomicBool` (such as [`sys::stop_on_signals`]'s).
+    /// `Arc<AtomicBool>` or a `&'static AtomicBool` (such as `rhythm_rt::signal::stop_on_signals`'s).
     pub fn spawn<S>(self, stop: S) -> Result<JoinHandle<Result<Report, RuntimeError>>, RuntimeError>
     where
         S: Deref<Target = AtomicBool> + Send + 'static,
@@ -401,33 +364,25 @@ impl<C: Clock + 'static> Runtime<C> {
             .map_err(|e| RuntimeError::Thread(e.to_string()))
     }
 
-    fn enter_realtime(&mut self) -> Scheduling {
-        let slack = || {
-            if let Err(e) = sys::set_timer_slack(Duration::from_nanos(1)) {
-                warn!("cannot set the timer slack to 1 ns: {e}");
-            }
-        };
-        if !self.config.timing.realtime {
-            slack();
-            return Scheduling::Normal;
+    fn enter_realtime(&mut self) -> Result<Scheduling, RuntimeError> {
+        let t = &self.config.timing;
+        let granted = rhythm_rt::sched::make_realtime(&rhythm_rt::Request {
+            fifo_priority: if t.realtime { t.fifo_priority } else { 0 },
+            mlock: t.realtime,
+            cpu: t.cpu,
+            require: t.require_realtime,
+        })?;
+        if !granted.complete() {
+            warn!(
+                granted = %granted.describe(),
+                "real-time scheduling refused in part: expect more lateness"
+            );
         }
-        match sys::set_fifo(self.config.timing.fifo_priority) {
-            Ok(()) => match sys::lock_memory() {
-                Ok(()) => Scheduling::Fifo,
-                Err(e) => {
-                    warn!("SCHED_FIFO, but mlockall failed ({e}): pages may fault in the loop");
-                    Scheduling::FifoUnlocked
-                }
-            },
-            Err(e) => {
-                warn!(
-                    "SCHED_FIFO not permitted ({e}): running with normal scheduling and 1 ns \
-                     timer slack; expect more lateness"
-                );
-                slack();
-                Scheduling::Normal
-            }
-        }
+        Ok(match (granted.fifo(), granted.locked()) {
+            (true, true) => Scheduling::Fifo,
+            (true, false) => Scheduling::FifoUnlocked,
+            (false, _) => Scheduling::Normal,
+        })
     }
 
     /// Everything one wake-up does; see the module documentation.

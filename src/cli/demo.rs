@@ -18,7 +18,7 @@ use anyhow::{Context, Result, anyhow, bail};
 use rhythm_daemon::config::{ArmName, DofSource, LogConfig, Space};
 use rhythm_daemon::daemon::{DaemonHandle, Summary};
 use rhythm_daemon::{Daemon, Options, client};
-use rhythm_feed::clock::SystemClock;
+use rhythm_feed::clock::MonotonicClock;
 use rhythm_feed::outlet::Outlet;
 use rhythm_feed::queue::Overflow;
 use rhythm_feed::sender::{Feeder, SendConfig};
@@ -318,7 +318,13 @@ pub fn run(args: DemoArgs) -> Result<()> {
         let (queue, feeder) = Feeder::start(&SendConfig::new(input, Overflow::DropOldest))?;
         {
             let mut out = Outlet::new(1, &queue, feeder.counters(), &stop);
-            rhythm_feed::synth_feed::run_synth(&synth, 100.0, None, &mut out, &SystemClock::new())?;
+            rhythm_feed::synth_feed::run_synth(
+                &synth,
+                100.0,
+                None,
+                &mut out,
+                &MonotonicClock::new(),
+            )?;
         }
         drop(queue);
         Ok(feeder.finish().sent)

@@ -6,7 +6,7 @@
 //! the counts (a second Ctrl-C exits at once).
 
 use anyhow::{Context, Result, anyhow, bail};
-use rhythm_feed::clock::SystemClock;
+use rhythm_feed::clock::MonotonicClock;
 use rhythm_feed::device::{self, DeviceError, INPUT_DIR, OpenDevice, PERMISSION_FIX};
 use rhythm_feed::line::LineFormat;
 use rhythm_feed::lines::{LinesOptions, feed_lines};
@@ -21,8 +21,7 @@ use rhythm_feed::synth_feed::{self, DEFAULT_RATE, run_synth};
 use rhythm_feed::{DEFAULT_DEVICE_ID, DEFAULT_TARGET};
 use std::net::{SocketAddr, ToSocketAddrs};
 use std::path::PathBuf;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
 /// Arguments of `rhythm feed`.
@@ -336,7 +335,7 @@ fn prepare(source: Source, send: &SendArgs) -> Result<(Job, Overflow, String)> {
                     stdin,
                     &options,
                     out,
-                    &SystemClock::new(),
+                    &MonotonicClock::new(),
                     &mut std::io::stderr(),
                 )?;
                 Ok(())
@@ -369,7 +368,8 @@ fn prepare(source: Source, send: &SendArgs) -> Result<(Job, Overflow, String)> {
                 },
                 if a.looping { ", looping" } else { "" }
             );
-            let job: Job = Box::new(move |out| Ok(run_replay(&replay, out, &SystemClock::new())?));
+            let job: Job =
+                Box::new(move |out| Ok(run_replay(&replay, out, &MonotonicClock::new())?));
             (job, Overflow::Block, what)
         }
         Source::Synth(a) => {
@@ -387,7 +387,13 @@ fn prepare(source: Source, send: &SendArgs) -> Result<(Job, Overflow, String)> {
             );
             let (rate, seconds) = (a.rate, a.seconds);
             let job: Job = Box::new(move |out| {
-                Ok(run_synth(&synth, rate, seconds, out, &SystemClock::new())?)
+                Ok(run_synth(
+                    &synth,
+                    rate,
+                    seconds,
+                    out,
+                    &MonotonicClock::new(),
+                )?)
             });
             (job, Overflow::DropOldest, what)
         }
@@ -439,13 +445,8 @@ fn stream(source: Source, send: &SendArgs) -> Result<()> {
         queue: send.queue,
         overflow: send.overflow.map_or(default_overflow, Overflow::from),
     };
-    let stop = Arc::new(AtomicBool::new(false));
-    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        // A second signal while the first is being handled ends the process at once.
-        signal_hook::flag::register_conditional_shutdown(signal, 130, stop.clone())
-            .and_then(|_| signal_hook::flag::register(signal, stop.clone()))
-            .context("installing the Ctrl-C handler")?;
-    }
+    // A second signal while the first is being handled ends the process at once.
+    let stop = rhythm_rt::signal::stop_on_signals().context("installing the Ctrl-C handler")?;
     let (queue, feeder) = Feeder::start_recording(&config, recorder)?;
     eprintln!(
         "rhythm feed: {what} → {} (device {}, at most {} datagrams/s, queue of {} that {})",

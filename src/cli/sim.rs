@@ -128,7 +128,7 @@ pub fn run(args: SimArgs) -> Result<()> {
         rhythm_io::distinct(&inputs, &[("--report", report.as_path())])?;
     }
     let (model, config) = load(&args)?;
-    let stop = rhythm_sim::sys::stop_on_signals().context("cannot install signal handlers")?;
+    let stop = rhythm_rt::signal::stop_on_signals().context("cannot install signal handlers")?;
     let runtime = Runtime::bind(&model, &config)?;
     let thread = runtime.spawn(stop)?;
     let report = thread

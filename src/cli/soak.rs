@@ -7,8 +7,6 @@ use anyhow::{Context, Result, anyhow, bail};
 use rhythm_soak::{Profile, SoakOptions};
 use std::io::Write as _;
 use std::path::PathBuf;
-use std::sync::Arc;
-use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
 /// Arguments of `rhythm soak`.
@@ -109,11 +107,9 @@ pub fn run(args: SoakArgs) -> Result<()> {
         &super::daemon_inputs(&args.config, &config.daemon),
         &outputs,
     )?;
-    let interrupt = Arc::new(AtomicBool::new(false));
-    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(signal, interrupt.clone())
-            .context("cannot install signal handlers")?;
-    }
+    // The first signal ends the soak early with its report; a second ends the process.
+    let interrupt =
+        rhythm_rt::signal::stop_on_signals().context("cannot install signal handlers")?;
     let opts = SoakOptions {
         duration: args.duration,
         profile,

@@ -248,9 +248,27 @@ pub struct LoopConfig {
     pub fifo_priority: i32,
     /// Lock the process's memory (mlockall) so that the loop never waits for a page fault.
     pub mlock: bool,
+    /// Refuse to start when SCHED_FIFO is not granted (otherwise the loop runs as a normal
+    /// thread with 1 ns timer slack and says so in its log and status).
+    pub require_realtime: bool,
+    /// Pin the loop thread to this CPU (absent: wherever the kernel places it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cpu: Option<usize>,
     /// After a late wake-up the learner runs at most this many missed ticks (catch-up); the
     /// rest of a longer pause is dropped and counted.
     pub catch_up_max: u32,
+}
+
+impl LoopConfig {
+    /// What the loop thread asks of the kernel.
+    pub fn realtime(&self) -> rhythm_rt::Request {
+        rhythm_rt::Request {
+            fifo_priority: self.fifo_priority,
+            mlock: self.mlock,
+            cpu: self.cpu,
+            require: self.require_realtime,
+        }
+    }
 }
 
 impl Default for LoopConfig {
@@ -260,6 +278,8 @@ impl Default for LoopConfig {
             spin_us: 150,
             fifo_priority: 80,
             mlock: true,
+            require_realtime: false,
+            cpu: None,
             catch_up_max: 50,
         }
     }
@@ -555,6 +575,12 @@ impl DaemonConfig {
         }
         if !(0..=99).contains(&t.fifo_priority) {
             return Err(invalid("loop.fifo_priority", "must be 0..=99"));
+        }
+        if t.require_realtime && t.fifo_priority == 0 {
+            return Err(invalid(
+                "loop.require_realtime",
+                "needs loop.fifo_priority in 1..=99 (0 does not ask for SCHED_FIFO)",
+            ));
         }
         if !(1..=10_000).contains(&t.catch_up_max) {
             return Err(invalid("loop.catch_up_max", "must be 1..=10000"));

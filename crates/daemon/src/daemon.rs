@@ -9,6 +9,7 @@
 use std::net::{SocketAddr, UdpSocket};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
+use std::sync::atomic::Ordering;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -66,6 +67,9 @@ pub enum DaemonError {
     /// The configuration is invalid.
     #[error(transparent)]
     Config(#[from] ConfigError),
+    /// Real-time scheduling was required and refused.
+    #[error(transparent)]
+    Realtime(#[from] rhythm_rt::RealtimeRefused),
     /// The robot model could not be read.
     #[error("robot model: {0}")]
     Model(String),
@@ -280,12 +284,11 @@ impl Daemon {
             period_ns: settings.period_ns,
             offset_ns: config.timing.offset_us * 1000,
             spin_ns: config.timing.spin_us * 1000,
-            fifo_priority: config.timing.fifo_priority,
-            mlock: config.timing.mlock,
+            realtime: config.timing.realtime(),
         };
         let snapshots = snapshot_pool(&learner);
-        let kernel_timestamps = crate::rt::enable_timestamps(&input).is_ok()
-            && crate::rt::enable_timestamps(&robot).is_ok();
+        let kernel_timestamps = rhythm_rt::net::enable_timestamps(&input).is_ok()
+            && rhythm_rt::net::enable_timestamps(&robot).is_ok();
         let controller = Controller::new(&config, settings.clone(), &model, learner)?;
         let (command_tx, command_rx) = crossbeam_channel::bounded(64);
         let (event_tx, event_rx) = crossbeam_channel::bounded(256);
@@ -299,7 +302,10 @@ impl Daemon {
                     source,
                 })?;
                 let (tx, rx) = crossbeam_channel::bounded(config.record.queue);
-                let (mono, wall) = (crate::rt::monotonic_ns(), crate::rt::realtime_ns());
+                let (mono, wall) = (
+                    rhythm_rt::time::monotonic_ns(),
+                    rhythm_rt::time::realtime_ns(),
+                );
                 let p = path.clone();
                 let handle = std::thread::Builder::new()
                     .name("rhythm-record".into())
@@ -323,10 +329,14 @@ impl Daemon {
             snapshots,
             kernel_timestamps,
         });
+        let (ready_tx, ready_rx) = std::sync::mpsc::sync_channel(1);
         let loop_thread = std::thread::Builder::new()
             .name("rhythm-loop".into())
-            .spawn(move || runtime::run(shell, timing))
+            .spawn(move || runtime::run(shell, timing, ready_tx))
             .map_err(|e| DaemonError::Thread(format!("cannot start the loop thread: {e}")))?;
+        ready_rx
+            .recv()
+            .map_err(|_| DaemonError::Thread("the loop thread ended before starting".into()))??;
 
         let (bridge_tx, bridge_rx) = tokio::sync::mpsc::channel(256);
         std::thread::Builder::new()
@@ -508,15 +518,6 @@ struct Supervisor {
     robot_faults: u32,
 }
 
-async fn next_signal(signal: &mut Option<tokio::signal::unix::Signal>) {
-    match signal {
-        Some(s) => {
-            s.recv().await;
-        }
-        None => std::future::pending::<()>().await,
-    }
-}
-
 impl Supervisor {
     async fn serve(
         &mut self,
@@ -526,14 +527,12 @@ impl Supervisor {
     ) -> Result<(), DaemonError> {
         let socket = tokio::net::UdpSocket::from_std(control)
             .map_err(|e| DaemonError::Thread(format!("control socket: {e}")))?;
-        use tokio::signal::unix::{SignalKind, signal};
-        let (mut sigint, mut sigterm) = if self.handle_signals {
-            (
-                signal(SignalKind::interrupt()).ok(),
-                signal(SignalKind::terminate()).ok(),
-            )
-        } else {
-            (None, None)
+        // Looked at on each housekeeping tick: a stop signal is served within 100 ms.
+        let signalled = match self.handle_signals {
+            true => Some(rhythm_rt::signal::stop_on_signals().map_err(|e| {
+                DaemonError::Thread(format!("cannot install the signal handlers: {e}"))
+            })?),
+            false => None,
         };
         let mut buf = [0u8; MAX_DATAGRAM];
         let mut housekeeping = tokio::time::interval(Duration::from_millis(100));
@@ -552,9 +551,10 @@ impl Supervisor {
                     Some(event) => self.on_event(&socket, event).await,
                 },
                 _ = stop.notified() => self.begin_shutdown("requested"),
-                _ = next_signal(&mut sigint) => self.begin_shutdown("SIGINT"),
-                _ = next_signal(&mut sigterm) => self.begin_shutdown("SIGTERM"),
                 _ = housekeeping.tick() => {
+                    if signalled.as_ref().is_some_and(|s| s.load(Ordering::SeqCst)) {
+                        self.begin_shutdown("SIGINT or SIGTERM");
+                    }
                     self.expire(&socket).await;
                     if last_log.elapsed() >= Duration::from_secs(1) {
                         last_log = Instant::now();

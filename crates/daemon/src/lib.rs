@@ -18,7 +18,7 @@
 //!   for scheduling. It sleeps to absolute deadlines with `clock_nanosleep(TIMER_ABSTIME)` until
 //!   `spin_us` before each, then spins; deadlines sit `offset_us` past each multiple of the period.
 //!   It asks for SCHED_FIFO and `mlockall`; when refused it logs one line and runs with 1 ns timer
-//!   slack ([`rt`]). Each iteration drains the input and robot sockets (non-blocking, at most
+//!   slack (`rhythm_rt`). Each iteration drains the input and robot sockets (non-blocking, at most
 //!   `max_datagrams_per_tick` each), applies queued commands (`try_recv`), runs one
 //!   [`Controller::tick`], sends one `JointTargets`, and offers a [`TickRecord`] to the recorder
 //!   (`try_send`; a full queue drops the record and counts it). It never blocks, never logs and
@@ -87,7 +87,6 @@ pub mod mapping;
 pub mod modulation;
 pub mod range;
 pub mod record;
-pub mod rt;
 pub mod runtime;
 pub mod schedule;
 pub mod snapshot;

@@ -15,10 +15,10 @@ use rhythm_wire::{InputSample, JointState, MAX_DATAGRAM, Message, Mode, Modulati
 
 use crate::config::IpNet;
 use crate::controller::{Controller, Outcome, TickRecord};
-use crate::rt;
 use crate::schedule::{Schedule, Wake};
 use crate::snapshot::Snapshot;
 use crate::status::{LoopReport, LoopStats, PortCounters};
+use rhythm_rt::{net, time};
 
 /// Why a snapshot of the learner is taken.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -204,7 +204,7 @@ pub struct ShellParts {
     /// Snapshot buffers for the controller's learner.
     pub snapshots: Vec<Snapshot>,
     /// Take each datagram's arrival time from the kernel's receive timestamp (the sockets must
-    /// have [`rt::enable_timestamps`]); otherwise a datagram arrives when the loop reads it.
+    /// have [`rhythm_rt::net::enable_timestamps`]); otherwise a datagram arrives when the loop reads it.
     pub kernel_timestamps: bool,
 }
 
@@ -253,7 +253,7 @@ impl LoopShell {
         self.stats.wake(&wake);
         // Wall clock minus monotonic clock, to place kernel timestamps on the monotonic clock.
         let wall_minus_mono = if self.kernel_timestamps {
-            rt::realtime_ns().wrapping_sub(rt::monotonic_ns())
+            time::realtime_ns().wrapping_sub(time::monotonic_ns())
         } else {
             0
         };
@@ -319,7 +319,7 @@ impl LoopShell {
 
     fn drain_input(&mut self, now: u64, wall_minus_mono: u64) {
         for _ in 0..self.max_per_tick {
-            match rt::recv_stamped(&self.input, &mut self.buf[..]) {
+            match net::recv_stamped(&self.input, &mut self.buf[..]) {
                 Ok(r) => {
                     self.input_counters.received += 1;
                     if !self.input_allow.iter().any(|n| n.contains(r.from.ip())) {
@@ -344,7 +344,7 @@ impl LoopShell {
 
     fn drain_robot(&mut self, now: u64, wall_minus_mono: u64) {
         for _ in 0..self.max_per_tick {
-            match rt::recv_stamped(&self.robot, &mut self.buf[..]) {
+            match net::recv_stamped(&self.robot, &mut self.buf[..]) {
                 Ok(r) => {
                     self.robot_counters.received += 1;
                     if r.from.ip() != self.robot_addr.ip() {
@@ -485,44 +485,45 @@ pub struct Timing {
     pub offset_ns: u64,
     /// Spin before each deadline (ns).
     pub spin_ns: u64,
-    /// SCHED_FIFO priority (0: none).
-    pub fifo_priority: i32,
-    /// mlockall.
-    pub mlock: bool,
+    /// What the loop thread asks of the kernel.
+    pub realtime: rhythm_rt::Request,
 }
 
-/// The loop thread's body: real-time set-up, then wake-ups on absolute deadlines until a
-/// shutdown. Returns the shell (its sockets close when it is dropped).
-pub fn run(mut shell: LoopShell, timing: Timing) -> LoopShell {
-    let granted = rt::make_realtime(timing.fifo_priority, timing.mlock);
-    let fifo = matches!(granted.fifo, Some(Ok(_)));
-    shell.set_fifo(fifo);
-    let describe = |r: Option<Result<(), &std::io::Error>>| match r {
-        Some(Err(e)) => e.to_string(),
-        Some(Ok(())) => "granted".to_owned(),
-        None => "not asked".to_owned(),
+/// The loop thread's body: real-time set-up, whose outcome goes to `ready` (a refusal of
+/// required real-time scheduling ends the thread before its first wake-up), then wake-ups on
+/// absolute deadlines until a shutdown. Returns the shell (its sockets close when it is
+/// dropped).
+pub fn run(
+    mut shell: LoopShell,
+    timing: Timing,
+    ready: std::sync::mpsc::SyncSender<Result<(), rhythm_rt::RealtimeRefused>>,
+) -> LoopShell {
+    let granted = match rhythm_rt::sched::make_realtime(&timing.realtime) {
+        Ok(granted) => granted,
+        Err(refused) => {
+            let _ = ready.send(Err(refused));
+            return shell;
+        }
     };
-    let fifo_text = describe(granted.fifo.as_ref().map(|r| r.as_ref().map(|_| ())));
-    let mlock_text = describe(granted.mlock.as_ref().map(|r| r.as_ref().map(|_| ())));
+    let _ = ready.send(Ok(()));
+    shell.set_fifo(granted.fifo());
     if granted.complete() {
-        tracing::info!(fifo = %fifo_text, mlock = %mlock_text, "loop thread: real-time scheduling");
+        tracing::info!(granted = %granted.describe(), "loop thread: real-time scheduling");
     } else {
         tracing::warn!(
-            fifo = %fifo_text,
-            mlock = %mlock_text,
-            timer_slack_1ns = granted.slack.is_ok(),
+            granted = %granted.describe(),
             "loop thread: real-time scheduling refused; running as a normal thread with 1 ns timer slack"
         );
     }
-    let mut schedule = Schedule::new(timing.period_ns, timing.offset_ns, rt::monotonic_ns());
+    let mut schedule = Schedule::new(timing.period_ns, timing.offset_ns, time::monotonic_ns());
     loop {
-        let now = rt::wait_until(schedule.deadline(), timing.spin_ns);
-        let cpu = rt::thread_cpu_ns();
+        let now = time::wait_until(schedule.deadline(), timing.spin_ns);
+        let cpu = time::thread_cpu_ns();
         let wake = schedule.wake(now);
-        let flow = shell.iteration(now, wake, rt::monotonic_ns);
+        let flow = shell.iteration(now, wake, time::monotonic_ns);
         shell.stats.work(
-            rt::monotonic_ns().saturating_sub(now),
-            rt::thread_cpu_ns().saturating_sub(cpu),
+            time::monotonic_ns().saturating_sub(now),
+            time::thread_cpu_ns().saturating_sub(cpu),
         );
         if flow == Flow::Stop {
             return shell;

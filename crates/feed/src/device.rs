@@ -8,7 +8,7 @@
 //! epoch), taken after the events were applied, so every event in a sample was stamped before
 //! it; it is made strictly increasing should the system clock be stepped back.
 
-use crate::clock::SystemClock;
+use crate::clock::MonotonicClock;
 use crate::event::{DeviceEvent, Mapper, MouseMapper, Part, WiimoteMapper, system_ns};
 use crate::outlet::{Outlet, PushError};
 use crate::pace::{RateError, Ticker};
@@ -470,7 +470,7 @@ fn run_sampled<M: Mapper>(
     rate: f64,
     out: &mut Outlet<'_>,
 ) -> Result<(), RunError> {
-    let clock = SystemClock::new();
+    let clock = MonotonicClock::new();
     let mut ticker = Ticker::new(rate, crate::clock::Clock::now(&clock))?;
     let (tx, rx) = crossbeam_channel::bounded(EVENT_QUEUE);
     let lost = Arc::new(AtomicU64::new(0));

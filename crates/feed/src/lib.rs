@@ -24,7 +24,7 @@
 //! sampling instant on the evdev event clock for `mouse` and `wiimote`.
 //!
 //! ```no_run
-//! use rhythm_feed::{DEFAULT_TARGET, clock::SystemClock, outlet::Outlet, queue::Overflow};
+//! use rhythm_feed::{DEFAULT_TARGET, clock::MonotonicClock, outlet::Outlet, queue::Overflow};
 //! use rhythm_feed::sender::{Feeder, SendConfig};
 //! use rhythm_feed::synth::{HandMotion, HandParams, Shape, Synth};
 //! use std::sync::atomic::AtomicBool;
@@ -33,7 +33,7 @@
 //! let (queue, feeder) = Feeder::start(&SendConfig::new(DEFAULT_TARGET, Overflow::DropOldest))?;
 //! let stop = AtomicBool::new(false);
 //! let mut out = Outlet::new(1, &queue, feeder.counters(), &stop);
-//! rhythm_feed::synth_feed::run_synth(&synth, 100.0, Some(30.0), &mut out, &SystemClock::new())?;
+//! rhythm_feed::synth_feed::run_synth(&synth, 100.0, Some(30.0), &mut out, &MonotonicClock::new())?;
 //! drop(queue);
 //! println!("sent {}", feeder.finish().sent);
 //! # Ok::<(), Box<dyn std::error::Error>>(())

@@ -1,7 +1,7 @@
 //! The sending side of a feed: [`run_sender`] drains the queue into the [`UdpSink`] under the
 //! [`RateLimiter`], on any [`Clock`]; [`Feeder`] runs it on its own thread for a source to feed.
 
-use crate::clock::{Clock, SystemClock};
+use crate::clock::{Clock, MonotonicClock};
 use crate::limit::{LimitError, RateLimiter};
 use crate::queue::{self, Consumer, Overflow, Producer};
 use crate::record::CsvRecorder;
@@ -135,7 +135,7 @@ impl Feeder {
                 run_sender_recording(
                     &consumer,
                     &mut limiter,
-                    &SystemClock::new(),
+                    &MonotonicClock::new(),
                     &mut sink,
                     &thread_counters,
                     record.as_mut(),

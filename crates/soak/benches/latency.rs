@@ -21,10 +21,11 @@ use rand::{Rng, SeedableRng};
 use rhythm_daemon::controller::{Controller, Settings};
 use rhythm_daemon::runtime::{LoopShell, ShellParts};
 use rhythm_daemon::schedule::Wake;
-use rhythm_daemon::{Daemon, DaemonConfig, Options, Snapshot, rt};
+use rhythm_daemon::{Daemon, DaemonConfig, Options, Snapshot};
 use rhythm_histogram::Histogram;
 use rhythm_learner::{Learner, LearnerParams};
 use rhythm_robot::{JOINT_COUNT, RobotModel};
+use rhythm_rt::time as rt;
 use rhythm_wire::{
     FaultFlags, InputSample, JointState, JointTargets, MAX_DATAGRAM, Message, StatusFlags,
 };

@@ -14,8 +14,8 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::Duration;
 
-use rhythm_daemon::rt;
 use rhythm_feed::synth::HandMotion;
+use rhythm_rt::time as rt;
 use rhythm_sim::faults::InjectorStats;
 use rhythm_sim::{FaultInjector, FaultProfile, SimTime};
 use rhythm_wire::{InputSample, MAX_DATAGRAM, Message};
@@ -154,7 +154,7 @@ fn feed(
     shared: &Mutex<FeedCounts>,
 ) -> std::io::Result<()> {
     // Only the timer slack: the feeder is an ordinary thread, as a device feeder is.
-    let _ = rt::make_realtime(0, false);
+    let _ = rhythm_rt::sched::make_realtime(&rhythm_rt::Request::default());
     let mut injector: FaultInjector<InputSample> =
         FaultInjector::new(config.faults, IN_FLIGHT, MAX_HOLD);
     let start = rt::monotonic_ns();

@@ -4,7 +4,7 @@
 //!
 //! It uses the daemon's own pieces — [`Schedule`] (the grid `k · period + offset` on
 //! CLOCK_MONOTONIC, which every process shares, and the overrun policy), [`rt::wait_until`]
-//! (sleep, then spin the last `spin`), [`rt::make_realtime`] (SCHED_FIFO, mlockall, 1 ns timer
+//! (sleep, then spin the last `spin`), [`rhythm_rt::sched::make_realtime`] (SCHED_FIFO, mlockall, 1 ns timer
 //! slack) and [`LoopStats`] — so the two are measured by the same arithmetic. It allocates
 //! nothing in its loop.
 //!
@@ -25,11 +25,12 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::thread::JoinHandle;
 
+use rhythm_daemon::DaemonConfig;
 use rhythm_daemon::controller::Settings;
 use rhythm_daemon::runtime::Timing;
 use rhythm_daemon::schedule::Schedule;
 use rhythm_daemon::status::{LoopStats, LoopSummary};
-use rhythm_daemon::{DaemonConfig, rt};
+use rhythm_rt::time as rt;
 
 /// The loop timing of a daemon with `config` whose learner ticks every `dt` seconds: exactly
 /// what `Daemon::spawn` gives its loop thread.
@@ -39,8 +40,7 @@ pub fn daemon_timing(config: &DaemonConfig, dt: f64) -> Timing {
         period_ns: settings.period_ns,
         offset_ns: config.timing.offset_us * 1000,
         spin_ns: config.timing.spin_us * 1000,
-        fifo_priority: config.timing.fifo_priority,
-        mlock: config.timing.mlock,
+        realtime: config.timing.realtime(),
     }
 }
 
@@ -173,7 +173,12 @@ impl Probe {
 }
 
 fn run(timing: Timing, mut io: Io, stop: &AtomicBool) -> ProbeReport {
-    let granted = rt::make_realtime(timing.fifo_priority, timing.mlock);
+    // The probe measures what the host does to a sleeper; it never refuses to run.
+    let granted = rhythm_rt::sched::make_realtime(&rhythm_rt::Request {
+        require: false,
+        ..timing.realtime
+    })
+    .ok();
     let io_ns = median_cpu_ns(21, || io.round());
     let work_steps = calibrate(WORK_NS.saturating_sub(io_ns));
     let mut stats = LoopStats::new(timing.period_ns);
@@ -193,8 +198,8 @@ fn run(timing: Timing, mut io: Io, stop: &AtomicBool) -> ProbeReport {
     ProbeReport {
         timing: stats.summary(),
         work_steps,
-        fifo: matches!(granted.fifo, Some(Ok(_))),
-        mlock: matches!(granted.mlock, Some(Ok(()))),
+        fifo: granted.as_ref().is_some_and(|g| g.fifo()),
+        mlock: granted.as_ref().is_some_and(|g| g.locked()),
     }
 }
 
@@ -213,8 +218,7 @@ mod tests {
         let probe = Probe::start(Timing {
             period_ns: 1_000_000,
             offset_ns: 0,
-            fifo_priority: 0,
-            mlock: false,
+            realtime: rhythm_rt::Request::default(),
             ..timing
         })
         .unwrap();

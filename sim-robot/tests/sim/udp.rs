@@ -1,6 +1,7 @@
 //! The runtime over real loopback UDP with real sockets, and on a scripted clock. Timeouts
 //! exist only for liveness; assertions are on counts and values.
 
+use std::cell::{Cell, RefCell};
 use std::net::{SocketAddr, UdpSocket};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -270,24 +271,44 @@ fn with_a_key_only_signed_fresh_commands_are_served() {
 /// A clock that advances only when the loop sleeps, by exactly what it asked plus a fixed
 /// lateness, with scripted pauses; it stops the loop at a set time.
 struct ScriptedClock {
-    now: Duration,
+    now: Cell<Duration>,
     lateness: Duration,
-    pauses: Vec<(Duration, Duration)>,
+    pauses: RefCell<Vec<(Duration, Duration)>>,
     stop_at: Duration,
     stop: Arc<AtomicBool>,
 }
 
+impl ScriptedClock {
+    fn new(
+        now: Duration,
+        lateness: Duration,
+        pauses: Vec<(Duration, Duration)>,
+        stop_at: Duration,
+        stop: Arc<AtomicBool>,
+    ) -> Self {
+        Self {
+            now: Cell::new(now),
+            lateness,
+            pauses: RefCell::new(pauses),
+            stop_at,
+            stop,
+        }
+    }
+}
+
 impl Clock for ScriptedClock {
     fn now(&self) -> Duration {
-        self.now
+        self.now.get()
     }
 
-    fn sleep_until(&mut self, deadline: Duration) {
-        self.now = self.now.max(deadline) + self.lateness;
-        if let Some(i) = self.pauses.iter().position(|&(at, _)| at <= self.now) {
-            self.now += self.pauses.remove(i).1;
+    fn sleep_until(&self, deadline: Duration) {
+        let mut now = self.now.get().max(deadline) + self.lateness;
+        let mut pauses = self.pauses.borrow_mut();
+        if let Some(i) = pauses.iter().position(|&(at, _)| at <= now) {
+            now += pauses.remove(i).1;
         }
-        if self.now >= self.stop_at {
+        self.now.set(now);
+        if now >= self.stop_at {
             self.stop.store(true, Ordering::SeqCst);
         }
     }
@@ -298,14 +319,14 @@ fn after_a_pause_the_missed_milliseconds_are_integrated_up_to_the_cap() {
     let stop = Arc::new(AtomicBool::new(false));
     let s = Duration::from_secs(1);
     let ms = Duration::from_millis(1);
-    let clock = ScriptedClock {
-        now: 10 * s,
-        lateness: Duration::from_micros(20),
+    let clock = ScriptedClock::new(
+        10 * s,
+        Duration::from_micros(20),
         // Two VM pauses: 110 ms (within the 200 ms cap) and 350 ms (beyond it).
-        pauses: vec![(11 * s, 110 * ms), (12 * s, 350 * ms)],
-        stop_at: 14 * s,
-        stop: stop.clone(),
-    };
+        vec![(11 * s, 110 * ms), (12 * s, 350 * ms)],
+        14 * s,
+        stop.clone(),
+    );
     let runtime = Runtime::with_clock(&RobotModel::hoap2(), &config(&[]), clock).unwrap();
     let report = runtime.run(&stop).unwrap();
     let l = report.loop_timing;
@@ -342,13 +363,13 @@ fn after_a_pause_the_missed_milliseconds_are_integrated_up_to_the_cap() {
 #[test]
 fn injected_pauses_stop_the_loop_and_are_caught_up() {
     let stop = Arc::new(AtomicBool::new(false));
-    let clock = ScriptedClock {
-        now: Duration::from_secs(1),
-        lateness: Duration::ZERO,
-        pauses: Vec::new(),
-        stop_at: Duration::from_secs(4),
-        stop: stop.clone(),
-    };
+    let clock = ScriptedClock::new(
+        Duration::from_secs(1),
+        Duration::ZERO,
+        Vec::new(),
+        Duration::from_secs(4),
+        stop.clone(),
+    );
     let cfg = config(&["faults.pause_ms=40", "faults.pause_every_ms=1000"]);
     let report = Runtime::with_clock(&RobotModel::hoap2(), &cfg, clock)
         .unwrap()

@@ -4,7 +4,7 @@
 //! and its memory stays where it was.
 
 use super::{Run, port};
-use rhythm_daemon::rt;
+use rhythm_rt::time as rt;
 use rhythm_soak::child::Memory;
 use rhythm_soak::probe::{Probe, daemon_timing};
 use rhythm_wire::{InputSample, MAX_DATAGRAM, Message};
@@ -58,7 +58,7 @@ fn an_input_flood_keeps_the_loop_on_its_deadlines_in_bounded_memory() {
     // The probe sleeps like the loop (SCHED_FIFO where permitted) but does not lock the test
     // process's memory. It runs from before the first status to after the last, so that every
     // host pause the loop's figures can hold is in the probe's too.
-    timing.mlock = false;
+    timing.realtime.mlock = false;
     let probe = Probe::start(timing).unwrap();
     std::thread::sleep(Duration::from_millis(50));
     let before = run.control.status().unwrap();

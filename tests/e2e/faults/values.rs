@@ -8,7 +8,7 @@
 
 use super::{Run, no_jump, port, recording, sim_clamps};
 use rhythm_daemon::controller::MAX_NORMALISED;
-use rhythm_daemon::rt;
+use rhythm_rt::time as rt;
 use rhythm_soak::rig;
 use rhythm_wire::{InputSample, MAX_DATAGRAM, Message};
 use serde_json::Value;

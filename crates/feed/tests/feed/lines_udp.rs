@@ -1,7 +1,7 @@
 //! The stdin source end to end: lines through an OS pipe, datagrams on a loopback socket.
 
 use crate::support::Receiver;
-use rhythm_feed::clock::{Clock, ManualClock, SystemClock};
+use rhythm_feed::clock::{Clock, ManualClock, MonotonicClock};
 use rhythm_feed::line::LineFormat;
 use rhythm_feed::lines::{LinesOptions, REPORT_BURST, feed_lines};
 use rhythm_feed::outlet::Outlet;
@@ -16,7 +16,7 @@ fn feed(
     format: LineFormat,
     rx: &Receiver,
 ) -> (rhythm_feed::stats::Stats, String) {
-    feed_on(text, format, rx, &SystemClock::new())
+    feed_on(text, format, rx, &MonotonicClock::new())
 }
 
 /// [`feed`] with the source on `clock`.

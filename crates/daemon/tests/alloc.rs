@@ -2,10 +2,7 @@
 //! sockets carrying input samples and joint states, targets sent, commands applied (status, mode
 //! switches, modulation, snapshots), ticks recorded — under a counting global allocator.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::net::UdpSocket;
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use rhythm_daemon::DaemonConfig;
 use rhythm_daemon::controller::{Controller, Settings};
@@ -14,56 +11,21 @@ use rhythm_daemon::schedule::Schedule;
 use rhythm_daemon::snapshot::Snapshot;
 use rhythm_learner::{Learner, LearnerParams};
 use rhythm_robot::{JOINT_COUNT, RobotModel};
+use rhythm_testkit::alloc::{Counting, allocations_in, assert_counting};
 use rhythm_wire::{
     FaultFlags, InputSample, JointState, JointTargets, MAX_DATAGRAM, Message, Mode, Modulation,
     Name, StatusFlags,
 };
 
-struct Counting;
-
-static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
-
-thread_local! {
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-}
-
-fn counting() -> bool {
-    COUNTING.try_with(|c| c.get()).unwrap_or(false)
-}
-
-// SAFETY: every call is forwarded to the system allocator unchanged; only a counter is added.
-#[allow(unsafe_code)]
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if counting() {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
-        // SAFETY: forwarded with the caller's layout.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        if counting() {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
-        // SAFETY: forwarded with the caller's pointer and layout.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if counting() {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
-        // SAFETY: forwarded with the caller's arguments.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static ALLOCATOR: Counting = Counting;
 
 const MS: u64 = 1_000_000;
 
 #[test]
 fn ten_thousand_wake_ups_allocate_nothing() {
+    assert_counting();
+    let mut allocated = 0;
     let config = DaemonConfig::default();
     let params = LearnerParams::default();
     let model = RobotModel::hoap2();
@@ -165,9 +127,12 @@ fn ten_thousand_wake_ups_allocate_nothing() {
             learned_before = shell.report(0).core.counters.learned_ticks;
         }
         let wake = schedule.wake(now);
-        COUNTING.with(|c| c.set(measured));
-        shell.iteration(now, wake, || now + 50_000);
-        COUNTING.with(|c| c.set(false));
+        let ((), n) = allocations_in(|| {
+            shell.iteration(now, wake, || now + 50_000);
+        });
+        if measured {
+            allocated += n;
+        }
         // Off the loop: what the I/O side and the robot do.
         for event in event_rx.try_iter() {
             if let LoopEvent::Snapshot { snapshot, .. } = event {
@@ -184,11 +149,7 @@ fn ten_thousand_wake_ups_allocate_nothing() {
             targets_seen += 1;
         }
     }
-    assert_eq!(
-        ALLOCATIONS.load(Ordering::Relaxed),
-        0,
-        "the hot path allocated"
-    );
+    assert_eq!(allocated, 0, "the hot path allocated");
     let report = shell.report(schedule.deadline());
     // The counted wake-ups learned (locked, with a demonstration), replayed and held.
     let learned = report.core.counters.learned_ticks - learned_before;

@@ -8,10 +8,14 @@
 //!   calling thread, asked for once with a [`Request`]; with `require` a refusal is an error.
 //! * [`signal`]: SIGINT and SIGTERM as a flag (signal-hook); a second one ends the process.
 //! * [`net`]: kernel receive timestamps on UDP sockets and an allocation-free `recvmsg`.
+//! * `alloc` (feature `count-allocations`, for `rhythm-testkit`): the counting global
+//!   allocator of the allocation tests.
 //!
 //! Only this crate has `unsafe` code, each block with its SAFETY argument; every other crate
 //! of the workspace denies it.
 
+#[cfg(feature = "count-allocations")]
+pub mod alloc;
 pub mod clock;
 pub mod net;
 pub mod sched;

@@ -1,64 +1,16 @@
 //! Encoding and decoding allocate nothing, counted by a global allocator (this test binary's).
 
-#![allow(unsafe_code, reason = "a counting GlobalAlloc must be unsafe")]
-
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use rhythm_wire::{Control, Datagram, InputSample, JointTargets, MAX_DATAGRAM, Message};
 
 use crate::fixtures;
-
-struct Counting;
-
-thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn count() {
-    // `try_with`: the allocator also runs while thread-locals are being torn down.
-    let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
-}
-
-// SAFETY: defers every operation to `System` unchanged; counting touches only a const-initialised
-// thread-local `Cell`, which never allocates.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: the caller's contract is passed on.
-        unsafe { System.alloc(layout) }
-    }
-
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: as above.
-        unsafe { System.alloc_zeroed(layout) }
-    }
-
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        // SAFETY: as above.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: as above.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
+use rhythm_testkit::alloc::{Counting, allocations_in, assert_counting};
 
 #[global_allocator]
 static ALLOCATOR: Counting = Counting;
 
-fn allocations_in(f: impl FnOnce()) -> usize {
-    let before = ALLOCATIONS.with(Cell::get);
-    f();
-    ALLOCATIONS.with(Cell::get) - before
-}
-
 #[test]
 fn the_counter_sees_allocations() {
-    assert!(allocations_in(|| drop(std::hint::black_box(vec![1u8]))) >= 1);
+    assert_counting();
 }
 
 #[test]
@@ -75,7 +27,7 @@ fn encode_and_decode_allocate_nothing() {
     let unsigned = fixtures::encode(&fixtures::control_save().into(), None);
     let key = fixtures::key();
     let mut buf = [0u8; MAX_DATAGRAM];
-    let n = allocations_in(|| {
+    let ((), n) = allocations_in(|| {
         for (datagram, key, bytes) in &prepared {
             let len = datagram.encode(&mut buf, key.as_ref()).unwrap();
             assert_eq!(

@@ -106,8 +106,8 @@ pub fn run(args: CtlArgs) -> Result<()> {
     };
     let command = match &args.command {
         CtlCommand::Mode { mode } => Command::SetMode(
-            rhythm_daemon::daemon::parse_mode(mode)
-                .ok_or_else(|| anyhow!("mode `{mode}`: expected learn, replay or hold"))?,
+            mode.parse::<rhythm_wire::Mode>()
+                .map_err(|_| anyhow!("mode `{mode}`: expected learn, replay or hold"))?,
         ),
         CtlCommand::Set { values } => Command::Modulate(modulation(values)?),
         CtlCommand::Save { name: n } => Command::Save(name(n)?),

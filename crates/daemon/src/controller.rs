@@ -111,15 +111,6 @@ impl LinkState {
     }
 }
 
-/// The daemon's mode as a word.
-pub fn mode_str(mode: Mode) -> &'static str {
-    match mode {
-        Mode::Learn => "learn",
-        Mode::Replay => "replay",
-        Mode::Hold => "hold",
-    }
-}
-
 /// What the core counted.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Counters {

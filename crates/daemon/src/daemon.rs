@@ -18,7 +18,7 @@ use rhythm_io::primitive_file;
 use rhythm_learner::recognize::{Compare, rank};
 use rhythm_learner::{Learner, LearnerParams, Primitive};
 use rhythm_robot::RobotModel;
-use rhythm_wire::{Command, ControlKey, MAX_DATAGRAM, Message, Mode, Reply, ReplyCode};
+use rhythm_wire::{Command, ControlKey, MAX_DATAGRAM, Message, Reply, ReplyCode};
 use serde_json::json;
 use tokio::sync::Notify;
 
@@ -992,15 +992,5 @@ async fn send_reply(
     let mut buf = [0u8; MAX_DATAGRAM];
     if let Ok(n) = reply.encode(&mut buf) {
         let _ = socket.send_to(&buf[..n], to).await;
-    }
-}
-
-/// The mode a [`Mode`] word names (`learn`, `replay`, `hold`).
-pub fn parse_mode(word: &str) -> Option<Mode> {
-    match word {
-        "learn" => Some(Mode::Learn),
-        "replay" => Some(Mode::Replay),
-        "hold" => Some(Mode::Hold),
-        _ => None,
     }
 }

@@ -23,7 +23,7 @@ use std::path::{Path, PathBuf};
 use crossbeam_channel::Receiver;
 use serde_json::{Value, json};
 
-use crate::controller::{TickRecord, mode_str};
+use crate::controller::TickRecord;
 
 /// Why a recording failed.
 #[derive(Debug, thiserror::Error)]
@@ -98,7 +98,7 @@ fn messages(r: &TickRecord) -> [Value; 5] {
     [
         json!({"demo": finite(&r.demo[..n]), "presence": r.presence.as_str(), "age_ms": age}),
         json!({
-            "mode": mode_str(r.mode), "omega": finite(&r.omega[..c]), "phase": finite(&r.phase[..c]),
+            "mode": r.mode.as_str(), "omega": finite(&r.omega[..c]), "phase": finite(&r.phase[..c]),
             "locked": (0..c).map(|i| r.locked >> i & 1 == 1).collect::<Vec<_>>(),
             "y": finite(&r.y[..n]), "ydot": finite(&r.ydot[..n]), "measured": finite(&r.measured[..n]),
         }),

@@ -4,7 +4,7 @@
 use rhythm_wire::{DecodeError, ErrorCategory, FaultFlags, StatusFlags};
 use serde_json::{Value, json};
 
-use crate::controller::{CoreStatus, mode_str};
+use crate::controller::CoreStatus;
 use rhythm_histogram::{Histogram, Percentiles};
 
 /// What the numbers of a port in the status JSON are, in order (`refused` is the sum of every
@@ -259,7 +259,7 @@ impl LoopReport {
         let ms = |ns: Option<u64>| ns.map_or(Value::Null, |ns| round(ns as f64 / 1e6, 1));
         let counters = &c.counters;
         let value = json!({
-            "mode": mode_str(c.mode),
+            "mode": c.mode.as_str(),
             "learned": c.learned,
             "omega": c.omega[..c.n_clocks].iter().map(|&w| round(w, 4)).collect::<Vec<_>>(),
             "locked": &c.locked[..c.n_clocks],

@@ -24,8 +24,9 @@
 
 use nalgebra::{Matrix4, Vector3, Vector4};
 
+use crate::joints::{Arm, JOINT_COUNT, JOINTS_PER_ARM};
 use crate::kinematics::{ArmModel, Frames};
-use crate::model::{Arm, JOINT_COUNT, JOINTS_PER_ARM, RobotModel};
+use crate::model::RobotModel;
 
 impl ArmModel {
     /// World positions of the four link masses.

@@ -52,8 +52,8 @@ use std::f64::consts::{PI, TAU};
 
 use nalgebra::{Matrix3, Point3, Vector3, Vector4};
 
+use crate::joints::JOINTS_PER_ARM;
 use crate::kinematics::{ArmModel, rot_neg_y, rot_x};
-use crate::model::JOINTS_PER_ARM;
 
 /// Swivel angles sampled for the closed-form restart candidates (every 15°).
 const SWIVEL_SAMPLES: usize = 24;
@@ -533,7 +533,8 @@ impl ArmModel {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::{Arm, RobotModel};
+    use crate::joints::Arm;
+    use crate::model::RobotModel;
 
     /// Every closed-form candidate for a reachable target puts the hand on the target, whether
     /// or not it is within the limits; for an unreachable one it lies on the ray towards it.

@@ -17,9 +17,9 @@
 
 use nalgebra::{Matrix3, Matrix3x4, Point3, Vector3, Vector4};
 
-use crate::model::{Arm, JOINT_COUNT, JOINTS_PER_ARM, Joint, LinkLengths, RobotModel};
+use crate::joints::{Arm, JOINTS_PER_ARM, Joint, LinkLengths};
 
-/// The kinematic and dynamic model of one arm, built by [`RobotModel`].
+/// The kinematic and dynamic model of one arm, built by [`RobotModel`](crate::RobotModel).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ArmModel {
     pub(crate) arm: Arm,
@@ -298,12 +298,5 @@ impl WorkspacePlane {
             2.0 * (p.y - self.center.y) / self.width,
             2.0 * (p.z - self.center.z) / self.height,
         )
-    }
-}
-
-impl RobotModel {
-    /// Hand positions of both arms for the robot-wide configuration `q`, by [`Arm::index`].
-    pub fn hand_positions(&self, q: &[f64; JOINT_COUNT]) -> [Point3<f64>; 2] {
-        Arm::ALL.map(|arm| self.arm(arm).hand_position(&arm.joints_of(q)))
     }
 }

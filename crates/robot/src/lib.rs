@@ -3,6 +3,7 @@
 //! This crate is pure computation: it does no I/O (the caller reads `config/hoap2.toml` and hands
 //! the text to [`RobotModel::from_toml_str`]), keeps no clock and holds no global state.
 //!
+//! * [`joints`]: the arms, the joints of an arm, their limits, links and servo parameters.
 //! * [`model`]: the joint table (limits, link masses, servo plant parameters), the TOML schema and
 //!   the built-in [`RobotModel::hoap2`] default.
 //! * [`kinematics`]: forward kinematics of the hand and elbow, the 3×4 position Jacobian, and the
@@ -72,17 +73,20 @@
 
 pub mod dynamics;
 pub mod ik;
+pub mod joints;
 pub mod kinematics;
 pub mod limits;
 pub mod model;
 
 pub use ik::{IkError, IkOptions, IkSolution};
+pub use joints::{
+    Arm, JOINT_COUNT, JOINT_NAMES, JOINTS_PER_ARM, Joint, JointKind, JointLimits, LinkLengths,
+    LinkParams, ServoParams,
+};
 pub use kinematics::{ArmModel, ArmPoints, WorkspacePlane};
 pub use limits::{JointCommand, JointMask, JointShaper, ShaperError, StepClamp, TargetShaper};
 pub use model::{
-    Arm, ArmSpec, ArmsSpec, JOINT_COUNT, JOINT_NAMES, JOINTS_PER_ARM, Joint, JointKind,
-    JointLimits, JointSpec, JointsSpec, LinkLengths, LinkParams, ModelError, RobotModel, RobotSpec,
-    ServoParams, WorkspaceSpec,
+    ArmSpec, ArmsSpec, JointSpec, JointsSpec, ModelError, RobotModel, RobotSpec, WorkspaceSpec,
 };
 
 /// Re-exported so callers name the same nalgebra types this crate's API uses.

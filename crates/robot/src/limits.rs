@@ -46,7 +46,8 @@
 //! `a_max`, the shaper keeps the position limits and the velocity limit and brakes harder than
 //! `a_max` (position before velocity before acceleration).
 
-use crate::model::{JOINT_COUNT, JointLimits, RobotModel};
+use crate::joints::{JOINT_COUNT, JointLimits};
+use crate::model::RobotModel;
 
 /// A set of joints, by joint index: bit `i` is joint `i`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]

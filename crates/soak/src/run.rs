@@ -106,14 +106,6 @@ fn floats(v: &Value) -> Vec<f64> {
         .unwrap_or_default()
 }
 
-fn mode_name(mode: Mode) -> &'static str {
-    match mode {
-        Mode::Learn => "learn",
-        Mode::Replay => "replay",
-        Mode::Hold => "hold",
-    }
-}
-
 /// The processes of a running soak, stopped in order however the soak ends.
 struct Rig {
     load: Option<Child>,
@@ -231,7 +223,7 @@ impl Soak<'_> {
         c.log.push(CommandRecord {
             at_s: self.started.elapsed().as_secs_f64(),
             action,
-            mode: mode_name(self.mode),
+            mode: self.mode.as_str(),
             answer: answer.map_or("no reply".to_owned(), |(code, text)| {
                 format!("{code:?}: {text}")
             }),

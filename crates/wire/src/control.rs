@@ -55,7 +55,24 @@ pub enum Mode {
     Hold,
 }
 
+/// A word that names no [`Mode`].
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown mode `{0}` (learn, replay or hold)")]
+pub struct UnknownMode(pub String);
+
 impl Mode {
+    /// Every mode, in code order.
+    pub const ALL: [Mode; 3] = [Mode::Learn, Mode::Replay, Mode::Hold];
+
+    /// The mode's word, as the CLI, the status and the recordings write it.
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Mode::Learn => "learn",
+            Mode::Replay => "replay",
+            Mode::Hold => "hold",
+        }
+    }
+
     const fn code(self) -> u8 {
         match self {
             Mode::Learn => 1,
@@ -71,6 +88,24 @@ impl Mode {
             3 => Some(Mode::Hold),
             _ => None,
         }
+    }
+}
+
+impl std::fmt::Display for Mode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl std::str::FromStr for Mode {
+    type Err = UnknownMode;
+
+    /// The mode of a word (`learn`, `replay`, `hold`), as [`Mode::as_str`] writes it.
+    fn from_str(word: &str) -> Result<Self, UnknownMode> {
+        Mode::ALL
+            .into_iter()
+            .find(|m| m.as_str() == word)
+            .ok_or_else(|| UnknownMode(word.to_owned()))
     }
 }
 
@@ -337,4 +372,24 @@ fn first_difference(a: &RawControl, b: &RawControl) -> Option<&'static str> {
                 .map(|(name, ..)| name)
         })
         .or_else(|| (a.name != b.name).then_some("name"))
+}
+
+#[cfg(test)]
+mod mode_words {
+    use super::*;
+
+    #[test]
+    fn every_mode_reads_back_from_the_word_it_prints_and_other_words_are_refused() {
+        for mode in Mode::ALL {
+            assert_eq!(mode.to_string().parse::<Mode>(), Ok(mode));
+            assert_eq!(Mode::from_code(mode.code()), Some(mode));
+        }
+        let words: Vec<String> = Mode::ALL.iter().map(ToString::to_string).collect();
+        assert_eq!(words, ["learn", "replay", "hold"]);
+        for bad in ["", "Learn", "play", "hold "] {
+            let e = bad.parse::<Mode>().unwrap_err();
+            assert_eq!(e, UnknownMode(bad.to_owned()));
+            assert!(e.to_string().contains("learn, replay or hold"), "{e}");
+        }
+    }
 }

@@ -6,9 +6,10 @@ use crate::auth::ControlKey;
 use crate::codec::{self, RawControl, RawInputSample, RawJointState, RawJointTargets, RawReply};
 use crate::control::Control;
 use crate::error::{DecodeError, EncodeError, ValueError};
-use crate::frame::{self, FLAG_SIGNED, Kind, peek_kind};
+use crate::frame::{self, peek_kind};
 use crate::input::InputSample;
 use crate::joints::{JointState, JointTargets};
+use crate::kind::{FLAG_SIGNED, Kind};
 use crate::reply::Reply;
 
 mod sealed {

@@ -5,7 +5,7 @@
 
 use core::fmt;
 
-use crate::frame::Kind;
+use crate::kind::Kind;
 
 /// Names the field a [`ValueError`] is about, with an array index where there is one.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

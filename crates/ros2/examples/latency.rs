@@ -43,7 +43,7 @@ fn main() {
     while Instant::now() < end {
         let _ = poll.poll(&mut events, Some(Duration::from_millis(100)));
         while let Ok(Some((msg, _))) = states.take() {
-            let now = rhythm_daemon::rt::realtime_ns();
+            let now = rhythm_rt::time::realtime_ns();
             let stamp = msg.header.stamp.to_ns();
             latencies_us.push(now.saturating_sub(stamp) as f64 / 1e3);
         }

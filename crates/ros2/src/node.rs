@@ -17,9 +17,8 @@ use std::time::Duration;
 use crossbeam_channel::TrySendError;
 use rhythm_daemon::TickRecord;
 use rhythm_daemon::config::{DofSource, Reliability, Ros2Config};
-use rhythm_daemon::controller::mode_str;
-use rhythm_daemon::rt;
 use rhythm_daemon::tap::{Arrived, Tap};
+use rhythm_rt::time as rt;
 use ros2_client::dds::rustdds::{self, DomainParticipantBuilder};
 use ros2_client::qos::{Durability, History, WhenFull};
 use ros2_client::{Context, Name, NodeName, NodeOptions, Publisher, QosProfile, Subscription};
@@ -394,7 +393,7 @@ fn publish(p: &Publishers, record: &TickRecord, stamp: Time, names: &[String]) -
     }
     count(p.clocks.publish(clocks(record)).is_ok());
     let mode = StringMsg {
-        data: mode_str(record.mode).to_owned(),
+        data: record.mode.as_str().to_owned(),
     };
     count(p.mode.publish(mode).is_ok());
     errors
@@ -472,7 +471,10 @@ fn subscribe(
         }
         while let Some(Ok(Some((msg, _info)))) = set_mode.as_ref().map(Subscription::take) {
             let word = msg.data.trim();
-            let sent = rhythm_daemon::daemon::parse_mode(word).map(|m| modes.try_send(m).is_ok());
+            let sent = word
+                .parse::<rhythm_wire::Mode>()
+                .ok()
+                .map(|m| modes.try_send(m).is_ok());
             if sent == Some(true) {
                 stats.modes += 1;
             } else {

@@ -59,7 +59,7 @@ fn within<T>(what: &str, mut f: impl FnMut() -> Option<T>) -> T {
 
 fn record(seq: u64) -> TickRecord {
     let mut r = TickRecord {
-        time_ns: rhythm_daemon::rt::monotonic_ns(),
+        time_ns: rhythm_rt::time::monotonic_ns(),
         mode: Mode::Learn,
         n_dof: 2,
         n_clocks: 1,
@@ -129,7 +129,7 @@ fn ticks_go_out_as_standard_messages_and_demonstrations_come_in_as_device_sample
         "{:?}",
         state.position
     );
-    let wall = rhythm_daemon::rt::realtime_ns();
+    let wall = rhythm_rt::time::realtime_ns();
     let stamp = state.header.stamp.to_ns();
     assert!(
         wall.abs_diff(stamp) < 5_000_000_000,
@@ -155,7 +155,7 @@ fn ticks_go_out_as_standard_messages_and_demonstrations_come_in_as_device_sample
     assert_eq!(m.data, "learn");
 
     // A demonstration comes out of the tap as device 1's samples, in order, stamped on arrival.
-    let before = rhythm_daemon::rt::monotonic_ns();
+    let before = rhythm_rt::time::monotonic_ns();
     let mut sent = 0u64;
     let first = within("demonstration sample", || {
         sent += 1;
@@ -174,7 +174,7 @@ fn ticks_go_out_as_standard_messages_and_demonstrations_come_in_as_device_sample
     );
     let v = first.sample.channels[0];
     assert_eq!(first.sample.channels[1], -v);
-    assert!(first.arrival_ns >= before && first.arrival_ns <= rhythm_daemon::rt::monotonic_ns());
+    assert!(first.arrival_ns >= before && first.arrival_ns <= rhythm_rt::time::monotonic_ns());
     assert_eq!(first.sample.time_ns, first.arrival_ns);
     // A wrong length is refused and counted, and what follows still comes through.
     demo.publish(Float64MultiArray {

@@ -20,6 +20,14 @@ pub struct DaemonArgs {
     /// MCAP file, which Foxglove opens.
     #[arg(long, value_name = "FILE.mcap")]
     pub record: Option<PathBuf>,
+    /// Also serve the browser page (`rhythm web`'s) on this address: its pointer is a
+    /// demonstration device (device 1, channels 0 and 1), its buttons and sliders command this
+    /// daemon with its key.
+    #[arg(long, value_name = "ADDR")]
+    pub web: Option<std::net::SocketAddr>,
+    /// A host name the page is also reached by (with --web); repeatable.
+    #[arg(long = "origin", value_name = "HOST", requires = "web")]
+    pub origins: Vec<String>,
     #[command(flatten)]
     pub config: ConfigArgs,
 }
@@ -59,11 +67,42 @@ pub fn run(args: DaemonArgs) -> Result<()> {
         record: args.record,
         handle_signals: true,
     };
-    let daemon = Daemon::bind(&config.daemon, &config.learner, options)?;
+    let mut daemon = Daemon::bind(&config.daemon, &config.learner, options)?;
+    let web = match args.web {
+        Some(listen) => Some(super::web::serve(
+            listen,
+            &args.origins,
+            &mut daemon,
+            page_key(&config.daemon)?,
+            page_model(&config.daemon)?,
+        )?),
+        None => None,
+    };
     let summary = daemon.run()?;
+    drop(web);
     tracing::info!(checkpoints = summary.checkpoints, "stopped");
     if let Some((path, ticks)) = summary.recorded {
         eprintln!("recording: {} ({ticks} ticks)", path.display());
     }
     Ok(())
+}
+
+/// The control key the page signs with (the daemon's own).
+fn page_key(d: &rhythm_daemon::DaemonConfig) -> Result<Option<rhythm_wire::ControlKey>> {
+    if d.control.key_file.as_os_str().is_empty() {
+        return Ok(None);
+    }
+    rhythm_daemon::control::read_key(&d.control.key_file)
+        .map(Some)
+        .map_err(|e| anyhow::anyhow!("daemon.control.key_file: {e}"))
+}
+
+/// The arm the page draws (the daemon's model).
+fn page_model(d: &rhythm_daemon::DaemonConfig) -> Result<rhythm_robot::RobotModel> {
+    if d.robot.model.as_os_str().is_empty() {
+        return Ok(rhythm_robot::RobotModel::hoap2());
+    }
+    let text = std::fs::read_to_string(&d.robot.model)
+        .with_context(|| format!("{}: cannot read", d.robot.model.display()))?;
+    Ok(rhythm_robot::RobotModel::from_toml_str(&text)?)
 }

@@ -71,7 +71,7 @@ fn wall_ns() -> u64 {
 }
 
 /// Everything the demo started, stopped in order however the demo ends.
-struct Rig {
+pub(crate) struct Rig {
     daemon: Option<DaemonHandle>,
     sim_stop: Arc<AtomicBool>,
     sim: Option<JoinHandle<Result<rhythm_sim::Report, rhythm_sim::RuntimeError>>>,
@@ -80,7 +80,12 @@ struct Rig {
 }
 
 impl Rig {
-    fn stop(&mut self) -> (Option<Summary>, Option<Value>) {
+    /// Whether the daemon still runs (it stops on SIGINT, SIGTERM or `rhythm ctl shutdown`).
+    pub(crate) fn running(&self) -> bool {
+        self.daemon.as_ref().is_some_and(|d| !d.is_finished())
+    }
+
+    pub(crate) fn stop(&mut self) -> (Option<Summary>, Option<Value>) {
         self.feed_stop.store(true, Ordering::SeqCst);
         if let Some(f) = self.feed.take() {
             let _ = f.join();
@@ -104,6 +109,99 @@ impl Drop for Rig {
     fn drop(&mut self) {
         self.stop();
     }
+}
+
+/// The simulated arm and the daemon, started in this process over loopback UDP.
+pub(crate) struct Started {
+    /// What to stop.
+    pub rig: Rig,
+    /// The daemon's ports.
+    pub addrs: rhythm_daemon::daemon::Addrs,
+    /// The joint server's.
+    pub sim_addr: SocketAddr,
+    /// The daemon's control key, if configured.
+    pub key: Option<ControlKey>,
+    /// The arm.
+    pub model: RobotModel,
+    /// The daemon's live tick records, when asked for.
+    pub tap: Option<crossbeam_channel::Receiver<rhythm_daemon::TickRecord>>,
+}
+
+/// Starts the simulated HOAP-2 arms and the daemon as `rhythm demo` and `rhythm web` run them:
+/// every port on loopback (port 0), 2 DOF from device 1's channels 0 and 1 with ranges learned
+/// from the demonstration, task space on the right hand, the store in `store`, the recording
+/// in `recording`; `tap` asks for the daemon's tick records.
+pub(crate) fn start(
+    config: &mut crate::config::Config,
+    store: PathBuf,
+    recording: Option<PathBuf>,
+    tap: bool,
+) -> Result<Started> {
+    let loopback = SocketAddr::from(([127, 0, 0, 1], 0));
+    let d = &mut config.daemon;
+    d.net.input = loopback;
+    d.net.control = loopback;
+    d.net.joint_state = loopback;
+    d.store.dir = store;
+    // Ranges learned from the demonstration (pixels).
+    d.input.dofs = ["x", "y"]
+        .iter()
+        .zip(0..)
+        .map(|(name, channel)| DofSource {
+            name: (*name).to_owned(),
+            device: 1,
+            channel,
+            min: None,
+            max: None,
+        })
+        .collect();
+    d.mapping.space = Space::Task;
+    d.mapping.arm = ArmName::Right;
+    let key = if d.control.key_file.as_os_str().is_empty() {
+        None
+    } else {
+        Some(rhythm_daemon::control::read_key(&d.control.key_file).map_err(|e| anyhow!(e))?)
+    };
+    let model = if d.robot.model.as_os_str().is_empty() {
+        RobotModel::hoap2()
+    } else {
+        let text = crate::bundled::read(&d.robot.model)
+            .with_context(|| format!("{}: cannot read", d.robot.model.display()))?;
+        RobotModel::from_toml_str(&text)?
+    };
+
+    let options = Options {
+        resume: false,
+        record: recording,
+        handle_signals: true,
+    };
+    let mut daemon = Daemon::bind(&config.daemon, &config.learner, options)?;
+    let tap = tap.then(|| daemon.tap(256));
+    let addrs = daemon.addrs();
+    let mut sim_config = SimConfig::default();
+    sim_config.network.listen = loopback;
+    sim_config.network.peer = SocketAddr::from(([127, 0, 0, 1], 0));
+    sim_config.network.state_to = addrs.joint_state.to_string();
+    let sim = Runtime::bind(&model, &sim_config)?;
+    let sim_addr = sim.local_addr()?;
+    daemon.set_robot(sim_addr);
+    let mut rig = Rig {
+        daemon: None,
+        sim_stop: Arc::new(AtomicBool::new(false)),
+        sim: None,
+        feed_stop: Arc::new(AtomicBool::new(false)),
+        feed: None,
+    };
+    rig.sim = Some(sim.spawn(rig.sim_stop.clone())?);
+    rig.daemon = Some(daemon.spawn()?);
+    Ok(Started {
+        rig,
+        addrs,
+        sim_addr,
+        key,
+        model,
+        tap,
+    })
 }
 
 struct Control {
@@ -246,62 +344,14 @@ pub fn run(args: DemoArgs) -> Result<()> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("{}: cannot create", args.out.display()))?;
     let recording = args.out.join("demo.mcap");
-    let loopback = SocketAddr::from(([127, 0, 0, 1], 0));
-    let d = &mut config.daemon;
-    d.net.input = loopback;
-    d.net.control = loopback;
-    d.net.joint_state = loopback;
-    d.store.dir = store;
-    // Ranges learned from the demonstration (pixels).
-    d.input.dofs = ["x", "y"]
-        .iter()
-        .zip(0..)
-        .map(|(name, channel)| DofSource {
-            name: (*name).to_owned(),
-            device: 1,
-            channel,
-            min: None,
-            max: None,
-        })
-        .collect();
-    d.mapping.space = Space::Task;
-    d.mapping.arm = ArmName::Right;
-    let key = if d.control.key_file.as_os_str().is_empty() {
-        None
-    } else {
-        Some(rhythm_daemon::control::read_key(&d.control.key_file).map_err(|e| anyhow!(e))?)
-    };
-    let model = if d.robot.model.as_os_str().is_empty() {
-        RobotModel::hoap2()
-    } else {
-        let text = crate::bundled::read(&d.robot.model)
-            .with_context(|| format!("{}: cannot read", d.robot.model.display()))?;
-        RobotModel::from_toml_str(&text)?
-    };
-
-    let options = Options {
-        resume: false,
-        record: Some(recording.clone()),
-        handle_signals: true,
-    };
-    let mut daemon = Daemon::bind(&config.daemon, &config.learner, options)?;
-    let addrs = daemon.addrs();
-    let mut sim_config = SimConfig::default();
-    sim_config.network.listen = loopback;
-    sim_config.network.peer = SocketAddr::from(([127, 0, 0, 1], 0));
-    sim_config.network.state_to = addrs.joint_state.to_string();
-    let sim = Runtime::bind(&model, &sim_config)?;
-    let sim_addr = sim.local_addr()?;
-    daemon.set_robot(sim_addr);
-    let mut rig = Rig {
-        daemon: None,
-        sim_stop: Arc::new(AtomicBool::new(false)),
-        sim: None,
-        feed_stop: Arc::new(AtomicBool::new(false)),
-        feed: None,
-    };
-    rig.sim = Some(sim.spawn(rig.sim_stop.clone())?);
-    rig.daemon = Some(daemon.spawn()?);
+    let Started {
+        mut rig,
+        addrs,
+        sim_addr,
+        key,
+        model,
+        ..
+    } = start(&mut config, store, Some(recording.clone()), false)?;
     let control = Control {
         to: addrs.control,
         key,

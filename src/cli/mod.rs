@@ -11,6 +11,7 @@ pub mod replay;
 pub mod repro;
 pub mod sim;
 pub mod soak;
+pub mod web;
 
 use crate::config::{self, Config};
 use anyhow::Result;
@@ -49,6 +50,9 @@ pub enum Command {
     /// The whole system in one command: the simulated arm, the daemon and a hand-like figure-8;
     /// learn, replay, modulate, and report.
     Demo(demo::DemoArgs),
+    /// The simulated arm, the daemon and a web page: draw the demonstration in a browser with a
+    /// mouse or a finger, watch the arm learn it, and command it from the page.
+    Web(web::WebArgs),
 }
 
 impl Command {
@@ -66,6 +70,7 @@ impl Command {
             Command::Ctl(a) => ctl::run(a),
             Command::Demo(a) => demo::run(a),
             Command::Soak(a) => soak::run(a),
+            Command::Web(a) => web::run(a),
         }
     }
 }

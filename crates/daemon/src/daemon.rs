@@ -133,6 +133,7 @@ pub struct Daemon {
     learner: Box<Learner>,
     params: LearnerParams,
     options: Options,
+    tap: Option<Sender<crate::TickRecord>>,
 }
 
 fn bind(what: &'static str, key: &'static str, addr: SocketAddr) -> Result<UdpSocket, DaemonError> {
@@ -235,6 +236,7 @@ impl Daemon {
             learner: Box::new(learner),
             params,
             options,
+            tap: None,
         })
     }
 
@@ -252,6 +254,14 @@ impl Daemon {
     /// the daemon's sockets were bound, as `rhythm demo` does).
     pub fn set_robot(&mut self, addr: SocketAddr) {
         self.robot_addr = addr;
+    }
+
+    /// A live copy of every tick's record, at most `capacity` waiting: the loop offers each
+    /// with `try_send` and drops it when the receiver is behind (or gone), never waiting.
+    pub fn tap(&mut self, capacity: usize) -> crossbeam_channel::Receiver<crate::TickRecord> {
+        let (tx, rx) = crossbeam_channel::bounded(capacity.max(1));
+        self.tap = Some(tx);
+        rx
     }
 
     /// Whether the learner starts replaying (resumed).
@@ -274,6 +284,7 @@ impl Daemon {
             learner,
             params,
             options,
+            tap,
         } = self;
         let settings = Settings::new(&config, params.dt);
         let timing = Timing {
@@ -310,7 +321,7 @@ impl Daemon {
             }
             None => None,
         };
-        let shell = LoopShell::new(ShellParts {
+        let mut shell = LoopShell::new(ShellParts {
             controller,
             input,
             robot,
@@ -323,6 +334,9 @@ impl Daemon {
             snapshots,
             kernel_timestamps,
         });
+        if let Some(tap) = tap {
+            shell.set_tap(tap);
+        }
         let loop_thread = std::thread::Builder::new()
             .name("rhythm-loop".into())
             .spawn(move || runtime::run(shell, timing))

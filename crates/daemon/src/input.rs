@@ -16,8 +16,9 @@
 //!
 //! **Value at a tick.** For each DOF: linear interpolation between the newest sample at or
 //! before the tick and the oldest after it (channels marked invalid in a sample are skipped);
-//! if none is after it, the newest is held while it is younger than `stale`; beyond that, or
-//! before a device's first sample, there is no demonstration. Values stay in the device's units;
+//! if none is after it, or the next is more than `stale` later (a pause, never bridged), the
+//! newest is held while it is younger than `stale`; beyond that, or before a device's first
+//! sample, there is no demonstration. Values stay in the device's units;
 //! [`crate::range`] normalises them.
 
 use std::collections::VecDeque;
@@ -291,6 +292,16 @@ impl Inputs {
                 }
             }
             let raw = match (before, after) {
+                // A gap longer than `stale` is a pause (a lifted pen, a lost device), never
+                // bridged: the newest sample before it is held, then the DOF is stale.
+                (Some(a), Some(b)) if b.device_ns - a.device_ns > self.stale_ns => {
+                    if tau - a.device_ns <= self.stale_ns {
+                        presence = Presence::Held;
+                        a.values[dof.channel]
+                    } else {
+                        return Presence::Stale;
+                    }
+                }
                 (Some(a), Some(b)) => {
                     let span = (b.device_ns - a.device_ns) as f64;
                     let s = (tau - a.device_ns) as f64 / span;
@@ -402,6 +413,25 @@ mod tests {
         inputs.push(3001 * MS, &sample(1, 5 * MS, 1.0, 0.0));
         assert_eq!(inputs.counters.restarts, 1);
         assert_eq!(inputs.age(3001 * MS), Some(0));
+    }
+
+    #[test]
+    fn a_gap_longer_than_stale_is_a_pause_not_a_ramp() {
+        let mut inputs = Inputs::new(&config());
+        // A pen lifted at (0, 0) after 10 ms and put down at (100, 1) 500 ms later.
+        inputs.push(0, &sample(1, 0, 0.0, 0.0));
+        inputs.push(10 * MS, &sample(2, 10 * MS, 0.0, 0.0));
+        inputs.push(510 * MS, &sample(3, 510 * MS, 100.0, 1.0));
+        inputs.push(520 * MS, &sample(4, 520 * MS, 100.0, 1.0));
+        let mut out = [7.0; 2];
+        // Held from the lift while younger than stale, then stale, never between the two.
+        assert_eq!(inputs.sample_at(150 * MS, &mut out), Presence::Held);
+        assert_eq!(out, [0.0, 0.0]);
+        assert_eq!(inputs.sample_at(505 * MS, &mut out), Presence::Stale);
+        assert_eq!(out, [0.0, 0.0]);
+        // Within a stroke, interpolated as ever.
+        assert_eq!(inputs.sample_at(515 * MS, &mut out), Presence::Interpolated);
+        assert_eq!(out, [100.0, 1.0]);
     }
 
     #[test]

@@ -168,6 +168,7 @@ pub struct LoopShell {
     commands: Receiver<LoopCommand>,
     events: Sender<LoopEvent>,
     record: Option<Sender<TickRecord>>,
+    tap: Option<Sender<TickRecord>>,
     record_sent: u64,
     record_dropped: u64,
     pool: Vec<Snapshot>,
@@ -224,6 +225,7 @@ impl LoopShell {
             commands: parts.commands,
             events: parts.events,
             record: parts.record,
+            tap: None,
             record_sent: 0,
             record_dropped: 0,
             pool: parts.snapshots,
@@ -239,6 +241,12 @@ impl LoopShell {
     /// The core.
     pub fn controller(&self) -> &Controller {
         &self.controller
+    }
+
+    /// Offers every tick's record to `tap` too (`try_send`: a full tap drops records, and the
+    /// loop never waits for it), for a live view that is not the recording.
+    pub fn set_tap(&mut self, tap: Sender<TickRecord>) {
+        self.tap = Some(tap);
     }
 
     /// Marks the loop as running SCHED_FIFO (for status).
@@ -296,9 +304,14 @@ impl LoopShell {
             self.snapshot(None, Purpose::Shutdown);
             let _ = self.events.try_send(LoopEvent::Stopped);
         }
-        if let Some(record) = &self.record {
+        if self.record.is_some() || self.tap.is_some() {
             self.controller.record(&wake, &out, now, &mut self.scratch);
             self.scratch.exec_ns = clock().saturating_sub(now);
+        }
+        if let Some(tap) = &self.tap {
+            let _ = tap.try_send(*self.scratch);
+        }
+        if let Some(record) = &self.record {
             match record.try_send(*self.scratch) {
                 Ok(()) => self.record_sent += 1,
                 Err(TrySendError::Full(_)) => self.record_dropped += 1,

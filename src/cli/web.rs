@@ -16,6 +16,9 @@ use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::time::Duration;
 
+/// How far behind the loop's clock the learner runs at least (`daemon.input.delay_ms`), ms.
+const PAGE_DELAY_MS: f64 = 100.0;
+
 /// Arguments of `rhythm web`.
 #[derive(Debug, clap::Args)]
 pub struct WebArgs {
@@ -97,6 +100,11 @@ pub fn run(args: WebArgs) -> Result<()> {
     let probe = std::net::TcpListener::bind(args.listen)
         .with_context(|| format!("cannot serve the page on {} (--listen)", args.listen))?;
     drop(probe);
+    // A browser's events reach the daemon later and less evenly than a feeder's datagrams
+    // (a frame's events at once, a phone's Wi-Fi): the learner runs further behind, so that
+    // it interpolates between samples that have arrived rather than holding the newest.
+    let input = &mut config.daemon.input;
+    input.delay_ms = input.delay_ms.max(PAGE_DELAY_MS.min(0.5 * input.stale_ms));
     let mut started = super::demo::start(&mut config, store, args.record.clone(), true)?;
     let tap = started
         .tap

@@ -9,3 +9,4 @@ mod plot_cli;
 mod readme;
 mod sim_cli;
 mod support;
+mod web;

@@ -78,9 +78,10 @@ draw.addEventListener("pointerdown", (e) => {
   draw.setPointerCapture(e.pointerId);
   down = true;
   take(e);
+  flush();
   e.preventDefault();
 });
-draw.addEventListener("pointermove", (e) => { if (down) take(e); });
+draw.addEventListener("pointermove", (e) => { if (down) { take(e); flush(); } });
 for (const end of ["pointerup", "pointercancel"]) {
   draw.addEventListener(end, () => {
     if (!down) return;
@@ -90,10 +91,10 @@ for (const end of ["pointerup", "pointercancel"]) {
     strokes.push(null);
   });
 }
+// Each event's samples go at once: the daemon interpolates between samples that have arrived.
 function flush() {
   while (pending.length) send({ type: "pointer", samples: pending.splice(0, 64) });
 }
-setInterval(flush, 20);
 
 // Controls: the server signs them; each reply is shown.
 for (const mode of ["learn", "replay", "hold"]) {
@@ -107,9 +108,9 @@ for (const key of ["omega", "r", "g"]) {
 
 // Drawing.
 function drawArea() {
+  // The last 2 s while drawing; the last stroke stays until the next begins.
   const now = performance.now();
-  while (strokes.length && strokes[0] !== null && strokes[0][0] < now - 2000) strokes.shift();
-  while (strokes.length && strokes[0] === null) strokes.shift();
+  while (down && strokes.length && (strokes[0] === null || strokes[0][0] < now - 2000)) strokes.shift();
   dctx.clearRect(0, 0, draw.width, draw.height);
   dctx.strokeStyle = "#4a7bd0";
   dctx.lineWidth = 2;

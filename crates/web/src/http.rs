@@ -13,6 +13,8 @@ const MAX_HEADERS: usize = 32;
 pub const INDEX_HTML: &str = include_str!("../assets/index.html");
 /// Its script (`GET /app.js`).
 pub const APP_JS: &str = include_str!("../assets/app.js");
+/// Its style (`GET /style.css`).
+pub const STYLE_CSS: &str = include_str!("../assets/style.css");
 
 /// A request's head: what the server looks at.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
@@ -195,7 +197,9 @@ mod tests {
         ] {
             assert!(INDEX_HTML.contains(id), "{id}");
         }
-        assert!(INDEX_HTML.contains("app.js") && !INDEX_HTML.contains("//cdn"));
+        assert!(INDEX_HTML.contains("/app.js") && INDEX_HTML.contains("/style.css"));
+        // Nothing from elsewhere: every URL the page names is its own.
+        assert!(!INDEX_HTML.contains("//") && !APP_JS.contains("http"));
         assert!(APP_JS.contains("getCoalescedEvents") && APP_JS.contains("WebSocket"));
     }
 }

@@ -18,6 +18,9 @@ use tokio::sync::broadcast;
 /// How often a batch goes out.
 pub const BATCH: Duration = Duration::from_millis(50);
 
+/// The demonstration is drawn while its newest sample is at most this old.
+pub const DEMO_AGE_NS: u64 = 500_000_000;
+
 fn rounded(x: f64, digits: i32) -> Value {
     let s = 10f64.powi(digits);
     let r = (x * s).round() / s;
@@ -35,13 +38,16 @@ fn right_arm(q: &[f64]) -> Option<Vector4<f64>> {
 }
 
 /// What the page draws of one tick: `t` (s), `mode`, `omega` and `locked` of clock 0, `demo` and
-/// `y` (the first two DOF, normalised; `demo` null without a demonstration), `arm` (shoulder,
+/// `y` (the first two DOF, normalised; `demo` null without a demonstration or when its newest
+/// sample is older than [`DEMO_AGE_NS`]), `arm` (shoulder,
 /// elbow, hand of the measured joints, m, torso frame; null before a joint state) and `target`
 /// (the hand of the targets sent; null without).
 pub fn view(record: &TickRecord, model: &RobotModel) -> Value {
     let n = usize::from(record.n_dof).min(2);
     let arm = model.arm(Arm::Right);
-    let demo = record.presence.present().then(|| {
+    // The demonstration while it arrives (a replay leaves the last one in the record).
+    let fresh = record.input_age_ns <= DEMO_AGE_NS;
+    let demo = (record.presence.present() && fresh).then(|| {
         record.demo[..n]
             .iter()
             .map(|&v| rounded(v, 4))
@@ -160,6 +166,9 @@ mod tests {
         assert!(((e - s).norm() - upper).abs() < 1e-3, "{v}");
         assert!((h - s).norm() <= arm.reach() + 1e-3);
         assert!((p(&v["target"]) - h).norm() < 1e-3);
+        // A demonstration that stopped arriving is not drawn.
+        record.input_age_ns = 600_000_000;
+        assert!(view(&record, &model)["demo"].is_null());
         // No demonstration, no joint state: nulls, not zeros.
         record.presence = Presence::Stale;
         record.joint_state = None;

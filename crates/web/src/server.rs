@@ -218,6 +218,15 @@ async fn connection(mut stream: TcpStream, peer: SocketAddr, shared: Arc<Shared>
             )
             .await
         }
+        "/style.css" => {
+            http::respond(
+                &mut stream,
+                "200 OK",
+                "text/css; charset=utf-8",
+                http::STYLE_CSS.as_bytes(),
+            )
+            .await
+        }
         "/status" => {
             let control = shared.control.clone();
             match tokio::task::spawn_blocking(move || control.status()).await {

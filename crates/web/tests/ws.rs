@@ -118,11 +118,15 @@ fn connect(addr: SocketAddr, origin: Option<&str>) -> Result<Client, tungstenite
             .insert("Origin", o.parse().expect("a header value"));
     }
     let stream = TcpStream::connect(addr).unwrap();
-    stream
-        .set_read_timeout(Some(Duration::from_millis(100)))
-        .unwrap();
+    stream.set_read_timeout(Some(WAIT)).unwrap();
     tungstenite::client(request, stream)
-        .map(|(ws, _)| ws)
+        .map(|(ws, _)| {
+            // Short reads from now on: every wait below has its own deadline.
+            ws.get_ref()
+                .set_read_timeout(Some(Duration::from_millis(100)))
+                .unwrap();
+            ws
+        })
         .map_err(|e| match e {
             tungstenite::HandshakeError::Failure(e) => e,
             tungstenite::HandshakeError::Interrupted(_) => {

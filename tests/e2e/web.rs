@@ -405,3 +405,48 @@ fn a_figure8_drawn_in_chromium_is_learned_replayed_and_modulated() {
     eprintln!("web e2e: screenshot {}", out.join("web.png").display());
     drop(web);
 }
+
+#[test]
+fn daemon_web_serves_the_page_and_the_daemons_status() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut daemon = Command::new(env!("CARGO_BIN_EXE_rhythm"))
+        .args(["daemon", "--web", "127.0.0.1:0"])
+        .args(["--set", "daemon.net.input=127.0.0.1:0"])
+        .args(["--set", "daemon.net.control=127.0.0.1:0"])
+        .args(["--set", "daemon.net.joint_state=127.0.0.1:0"])
+        .arg("--set")
+        .arg(format!(
+            "daemon.store.dir={}",
+            dir.path().join("store").display()
+        ))
+        .current_dir(dir.path())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let stdout = daemon.stdout.take().unwrap();
+    let _daemon = Killed(daemon);
+    let line = line_with(stdout, "rhythm web: open http://", Duration::from_secs(30));
+    let addr: SocketAddr = line
+        .split_whitespace()
+        .find(|w| w.starts_with("http://"))
+        .unwrap()
+        .trim_start_matches("http://")
+        .trim_end_matches('/')
+        .parse()
+        .unwrap();
+    let s = status(addr);
+    assert_eq!(
+        (s["mode"].as_str(), s["learned"].as_bool()),
+        (Some("learn"), Some(false)),
+        "{s}"
+    );
+    // The page itself, with its parts.
+    let mut c = TcpStream::connect(addr).unwrap();
+    c.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+    write!(c, "GET / HTTP/1.1\r\nHost: {addr}\r\n\r\n").unwrap();
+    let mut page = String::new();
+    c.read_to_string(&mut page).unwrap();
+    assert!(page.starts_with("HTTP/1.1 200"), "{page}");
+    assert!(page.contains("id=\"demonstrate\"") && page.contains("id=\"replay\""));
+}

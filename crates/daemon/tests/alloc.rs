@@ -95,6 +95,9 @@ fn ten_thousand_wake_ups_allocate_nothing() {
         snapshots: pool,
         kernel_timestamps: false,
     });
+    // A tap nobody reads (a live view that stopped): full after 8 ticks, never waited for.
+    let (tap_tx, tap_rx) = crossbeam_channel::bounded(8);
+    shell.set_tap(tap_tx);
 
     let mut schedule = Schedule::new(10 * MS, 370_000, 1_000 * MS);
     let mut buf = [0u8; MAX_DATAGRAM];
@@ -196,4 +199,5 @@ fn ten_thousand_wake_ups_allocate_nothing() {
     assert!(targets_seen > 11_000, "{targets_seen}");
     assert_eq!(report.input.accepted, 12_000);
     assert!(report.record_sent > 11_000);
+    assert_eq!(tap_rx.len(), 8);
 }

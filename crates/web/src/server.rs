@@ -4,7 +4,7 @@
 //! stops reading loses its connection, never anyone else's time.
 
 use std::net::SocketAddr;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -119,6 +119,9 @@ impl Shared {
             .unwrap_or_else(std::sync::PoisonError::into_inner)
     }
 }
+
+/// Commands of one page waiting for the daemon at most.
+const COMMANDS_WAITING: usize = 4;
 
 /// Accepts connections until `stop` is notified.
 pub async fn serve(listener: TcpListener, shared: Arc<Shared>, stop: Arc<Notify>) {
@@ -293,7 +296,27 @@ async fn client(ws: WebSocketStream<TcpStream>, id: u64, shared: &Arc<Shared>) {
     let (mut tx, mut rx) = ws.split();
     let mut live = shared.live.subscribe();
     let (reply_tx, mut reply_rx) = mpsc::channel::<Value>(8);
-    let busy = Arc::new(AtomicBool::new(false));
+    // A page's commands go to the daemon one after the other, in the order sent.
+    let (commands, mut queued) = mpsc::channel::<ClientMessage>(COMMANDS_WAITING);
+    let control = shared.control.clone();
+    let worker = tokio::spawn(async move {
+        while let Some(message) = queued.recv().await {
+            let control = control.clone();
+            let answer = tokio::task::spawn_blocking(move || match message {
+                ClientMessage::Mode { mode } => match mode_of(&mode) {
+                    Some(m) => control.mode(m),
+                    None => refused("unknown mode"),
+                },
+                ClientMessage::Set { omega, r, g } => control.set(omega, r, g),
+                _ => refused("not a command"),
+            })
+            .await
+            .unwrap_or_else(|e| refused(&e.to_string()));
+            if reply_tx.send(answer).await.is_err() {
+                break;
+            }
+        }
+    });
     let limits = shared.limits;
     let now = shared.now_ns();
     let mut messages = Bucket::new(limits.messages_per_s, limits.message_burst, now);
@@ -327,7 +350,7 @@ async fn client(ws: WebSocketStream<TcpStream>, id: u64, shared: &Arc<Shared>) {
                         notice(&mut last_notice, now, "rate limit: message dropped")
                     } else {
                         handle(t.as_str(), id, now, shared, &mut samples, &mut role,
-                               &mut last_notice, &reply_tx, &busy)
+                               &mut last_notice, &commands)
                     }
                 }
                 Some(Ok(Message::Binary(_))) => Some(text(&refused("text frames only"))),
@@ -346,6 +369,7 @@ async fn client(ws: WebSocketStream<TcpStream>, id: u64, shared: &Arc<Shared>) {
             break;
         }
     }
+    worker.abort();
 }
 
 /// A notice at most once a second, so that refusals cannot flood the page.
@@ -366,8 +390,7 @@ fn handle(
     samples: &mut Bucket,
     role: &mut Role,
     last_notice: &mut Option<u64>,
-    reply_tx: &mpsc::Sender<Value>,
-    busy: &Arc<AtomicBool>,
+    commands: &mpsc::Sender<ClientMessage>,
 ) -> Option<Message> {
     let message = match parse(t) {
         Ok(m) => m,
@@ -418,28 +441,15 @@ fn handle(
                     "another page is demonstrating and commands: this one watches",
                 )));
             }
-            if busy.swap(true, Ordering::AcqRel) {
-                return Some(text(&refused(
-                    "the previous command has not been answered yet",
-                )));
+            match commands.try_send(message) {
+                Ok(()) => {}
+                Err(_) => {
+                    return Some(text(&refused(&format!(
+                        "{COMMANDS_WAITING} commands are waiting for the daemon already: \
+                         this one was dropped"
+                    ))));
+                }
             }
-            let control = shared.control.clone();
-            let reply_tx = reply_tx.clone();
-            let busy = busy.clone();
-            tokio::spawn(async move {
-                let answer = tokio::task::spawn_blocking(move || match message {
-                    ClientMessage::Mode { mode } => match mode_of(&mode) {
-                        Some(m) => control.mode(m),
-                        None => refused("unknown mode"),
-                    },
-                    ClientMessage::Set { omega, r, g } => control.set(omega, r, g),
-                    _ => refused("not a command"),
-                })
-                .await
-                .unwrap_or_else(|e| refused(&e.to_string()));
-                busy.store(false, Ordering::Release);
-                let _ = reply_tx.send(answer).await;
-            });
             None
         }
     }

@@ -347,6 +347,15 @@ fn commands_go_through_the_daemons_signed_control_path() {
         refused["why"].as_str().unwrap().contains("omega"),
         "{refused}"
     );
+    // Commands sent back to back are answered in order, none dropped.
+    send(&mut ws, json!({ "type": "mode", "mode": "hold" }));
+    send(&mut ws, json!({ "type": "set", "r": 1.1 }));
+    let first = next_of(&mut ws, "reply", WAIT).expect("a reply");
+    let second = next_of(&mut ws, "reply", WAIT).expect("a reply");
+    assert_eq!(
+        (first["what"].as_str(), second["what"].as_str()),
+        (Some("mode hold"), Some("set r=1.1"))
+    );
     // GET /status is the daemon's status JSON.
     let status = get(rig.addr(), "/status");
     let v: Value = serde_json::from_str(&status).expect("JSON");

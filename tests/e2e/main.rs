@@ -10,3 +10,4 @@ mod readme;
 mod ros2;
 mod sim_cli;
 mod support;
+mod web;

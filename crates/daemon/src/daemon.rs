@@ -138,6 +138,7 @@ pub struct Daemon {
     params: LearnerParams,
     options: Options,
     tap: Option<crate::tap::LoopTap>,
+    watch: Option<Sender<crate::TickRecord>>,
 }
 
 fn bind(what: &'static str, key: &'static str, addr: SocketAddr) -> Result<UdpSocket, DaemonError> {
@@ -241,6 +242,7 @@ impl Daemon {
             params,
             options,
             tap: None,
+            watch: None,
         })
     }
 
@@ -268,6 +270,14 @@ impl Daemon {
         self.robot_addr = addr;
     }
 
+    /// A live copy of every tick's record, at most `capacity` waiting: the loop offers each
+    /// with `try_send` and drops it when the receiver is behind (or gone), never waiting.
+    pub fn watch(&mut self, capacity: usize) -> crossbeam_channel::Receiver<crate::TickRecord> {
+        let (tx, rx) = crossbeam_channel::bounded(capacity.max(1));
+        self.watch = Some(tx);
+        rx
+    }
+
     /// Whether the learner starts replaying (resumed).
     pub fn resumed(&self) -> bool {
         self.options.resume
@@ -289,6 +299,7 @@ impl Daemon {
             params,
             options,
             tap,
+            watch,
         } = self;
         let settings = Settings::new(&config, params.dt);
         let timing = Timing {
@@ -340,10 +351,13 @@ impl Daemon {
             snapshots,
             kernel_timestamps,
         });
-        let shell = match tap {
+        let mut shell = match tap {
             Some(tap) => shell.with_tap(tap),
             None => shell,
         };
+        if let Some(watch) = watch {
+            shell.set_watch(watch);
+        }
         let (ready_tx, ready_rx) = std::sync::mpsc::sync_channel(1);
         let loop_thread = std::thread::Builder::new()
             .name("rhythm-loop".into())

@@ -169,6 +169,7 @@ pub struct LoopShell {
     commands: Receiver<LoopCommand>,
     events: Sender<LoopEvent>,
     record: Option<Sender<TickRecord>>,
+    watch: Option<Sender<TickRecord>>,
     record_sent: u64,
     record_dropped: u64,
     tap: Option<LoopTap>,
@@ -226,6 +227,7 @@ impl LoopShell {
             commands: parts.commands,
             events: parts.events,
             record: parts.record,
+            watch: None,
             record_sent: 0,
             record_dropped: 0,
             tap: None,
@@ -249,6 +251,12 @@ impl LoopShell {
     /// The core.
     pub fn controller(&self) -> &Controller {
         &self.controller
+    }
+
+    /// Offers every tick's record to `watch` too (`try_send`: a full queue drops records, and
+    /// the loop never waits for it), for a live view that is not the recording.
+    pub fn set_watch(&mut self, watch: Sender<TickRecord>) {
+        self.watch = Some(watch);
     }
 
     /// Marks the loop as running SCHED_FIFO (for status).
@@ -307,9 +315,12 @@ impl LoopShell {
             self.snapshot(None, Purpose::Shutdown);
             let _ = self.events.try_send(LoopEvent::Stopped);
         }
-        if self.record.is_some() || self.tap.is_some() {
+        if self.record.is_some() || self.tap.is_some() || self.watch.is_some() {
             self.controller.record(&wake, &out, now, &mut self.scratch);
             self.scratch.exec_ns = clock().saturating_sub(now);
+        }
+        if let Some(watch) = &self.watch {
+            let _ = watch.try_send(*self.scratch);
         }
         if let Some(record) = &self.record {
             match record.try_send(*self.scratch) {

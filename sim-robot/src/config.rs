@@ -16,7 +16,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::faults::{FaultProfile, PauseSchedule, PushSpec};
 use crate::interp::Interpolation;
+use crate::servo::GuidedGains;
 use crate::simulator::SimParams;
+use crate::teacher::{Teacher, TeacherConfig};
 
 /// Why a configuration was refused.
 #[derive(Debug, thiserror::Error)]
@@ -76,8 +78,31 @@ pub struct SimConfig {
     pub faults: TargetFaultConfig,
     /// Faults injected into sent states.
     pub state_faults: StateFaultConfig,
+    /// Guided mode (kinesthetic teaching): how much the joints resist a guiding hand.
+    pub guided: GuidedConfig,
+    /// The simulated hand that guides the arm in guided mode.
+    pub teacher: TeacherConfig,
     /// Scheduled external pushes.
     pub push: Vec<PushSpec>,
+}
+
+/// `[sim.guided]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GuidedConfig {
+    /// The stiffness each joint keeps towards the targets in guided mode (N·m/rad, >= 0).
+    pub stiffness: f64,
+    /// Its damping (N·m·s/rad, >= 0).
+    pub damping: f64,
+}
+
+impl Default for GuidedConfig {
+    fn default() -> Self {
+        Self {
+            stiffness: 0.3,
+            damping: 0.05,
+        }
+    }
 }
 
 /// `[sim.network]`.
@@ -538,6 +563,30 @@ impl SimConfig {
                 return invalid("push.duration_ms", "must be in 1..=10000");
             }
         }
+        let g = &self.guided;
+        for (key, x) in [
+            ("guided.stiffness", g.stiffness),
+            ("guided.damping", g.damping),
+        ] {
+            if !(x.is_finite() && x >= 0.0) {
+                return invalid(key, "must be finite and >= 0");
+            }
+        }
+        if let Err((key, reason)) = self.teacher.check() {
+            let key = match key {
+                "joints" => "teacher.joints",
+                "centre" => "teacher.centre",
+                "amplitude" => "teacher.amplitude",
+                "phase" => "teacher.phase",
+                "frequency_hz" => "teacher.frequency_hz",
+                "wander" => "teacher.wander",
+                "wander_period_s" => "teacher.wander_period_s",
+                "stiffness" => "teacher.stiffness",
+                "damping" => "teacher.damping",
+                _ => "teacher.torque_max",
+            };
+            return invalid(key, &reason);
+        }
         Ok(())
     }
 
@@ -622,6 +671,11 @@ impl SimConfig {
             hard_stop_margin: self.hard_stops.margin_rad,
             hard_stop_fault_speed: self.hard_stops.fault_speed,
             initial_positions: (p.len() == JOINT_COUNT).then(|| std::array::from_fn(|i| p[i])),
+            guided: GuidedGains {
+                stiffness: self.guided.stiffness,
+                damping: self.guided.damping,
+            },
+            teacher: Teacher::new(&self.teacher),
         }
     }
 

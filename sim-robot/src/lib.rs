@@ -5,7 +5,9 @@
 //! a position PID per joint on a servo plant (link and reflected rotor inertia, viscous and
 //! Coulomb friction, gravity from `rhythm_robot`, torque limit, hard stops), with a watchdog,
 //! limit clamping, fault injection and external pushes; it reports `JointState` at 100 Hz and
-//! answers `Status`, `ResetFault`, `Push` and `Shutdown` commands.
+//! answers `Status`, `ResetFault`, `Push`, `SetMode` (teach: guided mode; any other: stiff)
+//! and `Shutdown` commands. In guided mode the joints yield to a hand, the simulated
+//! [`teacher`] if one is configured.
 //!
 //! The crate is layered so that everything but the socket and the clock is pure:
 //!
@@ -54,6 +56,7 @@ pub mod servo;
 pub mod session;
 pub mod simulator;
 pub mod sys;
+pub mod teacher;
 pub mod time;
 
 pub use config::{ConfigError, SimConfig, SimConfigFile};
@@ -63,4 +66,5 @@ pub use report::Report;
 pub use runtime::{Clock, MonotonicClock, Pacer, Runtime, RuntimeError};
 pub use session::{Admission, Senders};
 pub use simulator::{Phase, SESSION_JUMP, SimError, SimParams, SimStats, Simulator, TargetOutcome};
+pub use teacher::{Teacher, TeacherConfig};
 pub use time::SimTime;

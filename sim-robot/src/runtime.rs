@@ -54,7 +54,8 @@ use std::time::{Duration, SystemTime};
 use rhythm_robot::RobotModel;
 use rhythm_wire::{
     Command, Control, ControlKey, Datagram, DecodeError, ErrorCategory, FaultFlags, IpNet,
-    JointState, JointTargets, MAX_DATAGRAM, Message, ReplayGuard, Reply, ReplyCode, ReplyText,
+    JointState, JointTargets, MAX_DATAGRAM, Message, Mode, ReplayGuard, Reply, ReplyCode,
+    ReplyText,
 };
 use tracing::{info, warn};
 
@@ -663,8 +664,28 @@ impl<C: Clock + 'static> Runtime<C> {
                 self.shutdown = true;
                 ReplyCode::Ok
             }
+            Command::SetMode(mode) => {
+                let guided = mode == Mode::Teach;
+                let changed = self.sim.set_guided(guided);
+                let _ = text.push_str(match (guided, changed) {
+                    (true, true) => "guided: the joints yield to a hand",
+                    (true, false) => "already guided",
+                    (false, true) => "stiff: the joints follow the targets",
+                    (false, false) => "already stiff",
+                });
+                if changed {
+                    info!(
+                        guided,
+                        "guided mode {}",
+                        if guided { "entered" } else { "left" }
+                    );
+                }
+                ReplyCode::Ok
+            }
             _ => {
-                let _ = text.push_str("the simulator serves Status, ResetFault, Push and Shutdown");
+                let _ = text.push_str(
+                    "the simulator serves Status, ResetFault, Push, SetMode and Shutdown",
+                );
                 ReplyCode::Unsupported
             }
         };

@@ -51,6 +51,28 @@
 //! 2.7 of 4, so 1 ms needs no sub-stepping. The integral term adds a slow third pole (its zero
 //! `ki/kp` is at 5 rad/s, against a loop bandwidth of 80–160 rad/s).
 //!
+//! # Guided mode
+//!
+//! In guided mode (kinesthetic teaching) the joint yields to an external hand: the motor
+//! compensates gravity, and follows the reference with a low stiffness `k_g` and damping `d_g`
+//! only; the position PID and its integral rest. The joint's limits still hold:
+//!
+//! ```text
+//! u = G(q) + k_g·(r − q) + d_g·(ṙ − q̇)
+//!   − kp·(q − q_max)               beyond a position limit (q_min likewise): the servo's own
+//!                                 stiffness pushes it back inside
+//!   + Δτ_v                        the torque that keeps the step's velocity within the allowed
+//!                                 band (a dead-beat brake, stable at any gain)
+//! τ = clamp(u, ±τ_max)
+//! ```
+//!
+//! The allowed band is ±`velocity_max`, narrowed towards a limit to `√(2·a_max·d)` at a distance
+//! `d` from it, so that braking at `acceleration_max` stops the joint on the limit.
+//!
+//! A hand stronger than the motor can still push a joint past a limit: the hard stop then holds
+//! it, and the impact is counted and latched as it is in normal mode. On leaving guided mode the
+//! integral is set to the gravity torque, so the stiff servo takes over without a sag or a kick.
+//!
 //! # Hard stops
 //!
 //! Each joint has mechanical stops at its position limits widened by a margin. A step that would
@@ -112,10 +134,20 @@ pub struct StepReport {
     pub impact_speed: Option<f64>,
 }
 
+/// The low stiffness and damping a joint keeps in guided mode (see the module documentation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GuidedGains {
+    /// `k_g` (N·m/rad).
+    pub stiffness: f64,
+    /// `d_g` (N·m·s/rad).
+    pub damping: f64,
+}
+
 /// One joint: its PID, its plant state and its stops.
 #[derive(Debug, Clone, PartialEq)]
 pub struct JointServo {
     params: ServoParams,
+    limits: JointLimits,
     torque_max: f64,
     stops: HardStops,
     /// Position q (rad).
@@ -135,6 +167,7 @@ impl JointServo {
     pub fn new(params: ServoParams, limits: &JointLimits, stops: HardStops, position: f64) -> Self {
         Self {
             params,
+            limits: *limits,
             torque_max: limits.torque_max,
             stops,
             position: position.clamp(stops.lower, stops.upper),
@@ -194,8 +227,79 @@ impl JointServo {
             self.integral =
                 (self.integral + p.ki * error * dt).clamp(-p.integral_limit, p.integral_limit);
         }
-        self.torque = torque;
+        let impact_speed = self.integrate(torque, load, dt);
+        StepReport {
+            error,
+            torque,
+            saturated,
+            impact_speed,
+        }
+    }
 
+    /// Sets the integral term's torque (clamped to its limit): how a servo takes over from
+    /// guided mode holding the gravity torque.
+    pub fn set_integral(&mut self, torque: f64) {
+        let limit = self.params.integral_limit;
+        self.integral = if torque.is_finite() {
+            torque.clamp(-limit, limit)
+        } else {
+            0.0
+        };
+    }
+
+    /// One guided step of `dt` seconds (see the module documentation): the joint yields to
+    /// `load.external` within its limits.
+    pub fn step_guided(
+        &mut self,
+        set_point: SetPoint,
+        load: Load,
+        gains: GuidedGains,
+        dt: f64,
+    ) -> StepReport {
+        let p = &self.params;
+        let l = &self.limits;
+        let (q, v) = (self.position, self.velocity);
+        let error = set_point.position - q;
+        let mut u =
+            load.gravity + gains.stiffness * error + gains.damping * (set_point.velocity - v);
+        if q > l.position_max {
+            u -= p.kp * (q - l.position_max);
+        } else if q < l.position_min {
+            u -= p.kp * (q - l.position_min);
+        }
+        // The speed allowed towards each limit: the velocity limit, less near a limit so that
+        // braking at `acceleration_max` stops the joint on it.
+        let a = l.acceleration_max;
+        let up = l
+            .velocity_max
+            .min((2.0 * a * (l.position_max - q).max(0.0)).sqrt());
+        let down = l
+            .velocity_max
+            .min((2.0 * a * (q - l.position_min).max(0.0)).sqrt());
+        // The velocity this torque would give (viscous friction implicit, as in the plant), and
+        // the torque that brings it within the allowed band in this step.
+        let inertia = load.inertia;
+        let damped = 1.0 + dt * p.viscous_friction / inertia;
+        let v_star = (v + dt * (u + load.external - load.gravity) / inertia) / damped;
+        let v_allowed = v_star.clamp(-down, up);
+        if v_allowed != v_star {
+            u += (v_allowed - v_star) * damped * inertia / dt;
+        }
+        let torque = u.clamp(-self.torque_max, self.torque_max);
+        let saturated = u.abs() >= self.torque_max;
+        let impact_speed = self.integrate(torque, load, dt);
+        StepReport {
+            error,
+            torque,
+            saturated,
+            impact_speed,
+        }
+    }
+
+    /// The plant over one step under motor torque `torque`; the impact speed if it hit a stop.
+    fn integrate(&mut self, torque: f64, load: Load, dt: f64) -> Option<f64> {
+        let p = &self.params;
+        self.torque = torque;
         let inertia = load.inertia;
         let drive = torque + load.external - load.gravity;
         let v_star =
@@ -227,12 +331,7 @@ impl JointServo {
         self.in_contact = beyond;
         self.position = position;
         self.velocity = velocity;
-        StepReport {
-            error,
-            torque,
-            saturated,
-            impact_speed,
-        }
+        impact_speed
     }
 }
 

@@ -57,6 +57,16 @@
 //! starts a segment from wherever the reference is. References are always clamped into the
 //! position limits.
 //!
+//! # Guided mode
+//!
+//! [`Simulator::set_guided`] makes the joints yield to an external hand (kinesthetic teaching):
+//! each joint compensates gravity and follows the reference with the low stiffness of
+//! `guided` only, its position, velocity and torque limits still enforced
+//! ([`crate::servo`]); the watchdog, the limit checks on targets and the fault latches work as
+//! in normal mode. The simulated [`Teacher`], if configured, guides the joints it names while
+//! guided mode lasts. Leaving guided mode is bumpless: the reference restarts from the measured
+//! position and velocity of each joint and the integral holds its gravity torque.
+//!
 //! # Hard stops
 //!
 //! Every contact with a stop is counted. An impact at `hard_stop_fault_speed` or faster latches
@@ -84,7 +94,8 @@ use rhythm_wire::{FaultFlags, JointState, JointTargets, StatusFlags};
 use serde::{Deserialize, Serialize};
 
 use crate::interp::{Interpolation, Segment};
-use crate::servo::{HardStops, JointServo, Load, SetPoint};
+use crate::servo::{GuidedGains, HardStops, JointServo, Load, SetPoint};
+use crate::teacher::Teacher;
 use crate::time::{DT, STEP, SimTime};
 
 /// How far back duplicate and reorder detection remembers sequences.
@@ -115,6 +126,10 @@ pub struct SimParams {
     pub hard_stop_fault_speed: f64,
     /// Where the joints start, at rest; `None`: the rest configuration (arms hanging).
     pub initial_positions: Option<[f64; JOINT_COUNT]>,
+    /// The stiffness and damping the joints keep in guided mode.
+    pub guided: GuidedGains,
+    /// The simulated hand that guides the arm in guided mode, if any.
+    pub teacher: Option<Teacher>,
 }
 
 impl Default for SimParams {
@@ -128,6 +143,11 @@ impl Default for SimParams {
             hard_stop_margin: 0.0,
             hard_stop_fault_speed: 0.5,
             initial_positions: None,
+            guided: GuidedGains {
+                stiffness: 0.3,
+                damping: 0.05,
+            },
+            teacher: None,
         }
     }
 }
@@ -332,6 +352,13 @@ struct Sequences {
     last_seen: Option<SimTime>,
 }
 
+/// Guided mode since `since`, entered with the joints at `held`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Guided {
+    since: SimTime,
+    held: [f64; JOINT_COUNT],
+}
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct ActivePush {
     torque: f64,
@@ -362,6 +389,7 @@ pub struct Simulator {
     /// sender's steps.
     last_sent: Option<(u64, u64, [f64; JOINT_COUNT])>,
     pushes: [Option<ActivePush>; JOINT_COUNT],
+    guided: Option<Guided>,
     faults: FaultFlags,
     /// Status bits that mean "since the previous report".
     since_report: StatusFlags,
@@ -386,6 +414,16 @@ impl Simulator {
         if !(params.hard_stop_margin.is_finite() && params.hard_stop_margin >= 0.0) {
             return Err(SimError::InvalidParams(
                 "hard_stop_margin must be finite and >= 0",
+            ));
+        }
+        let g = params.guided;
+        if !(g.stiffness.is_finite()
+            && g.stiffness >= 0.0
+            && g.damping.is_finite()
+            && g.damping >= 0.0)
+        {
+            return Err(SimError::InvalidParams(
+                "guided stiffness and damping must be finite and >= 0",
             ));
         }
         if !(params.hard_stop_fault_speed.is_finite() && params.hard_stop_fault_speed >= 0.0) {
@@ -438,6 +476,7 @@ impl Simulator {
             last_applied: None,
             last_sent: None,
             pushes: [None; JOINT_COUNT],
+            guided: None,
             faults: FaultFlags::empty(),
             since_report: StatusFlags::empty(),
             state_sequence: 0,
@@ -721,6 +760,46 @@ impl Simulator {
         }
     }
 
+    /// Whether the joints are in guided mode.
+    pub fn guided(&self) -> bool {
+        self.guided.is_some()
+    }
+
+    /// Enters (`true`) or leaves guided mode (see the module documentation); returns whether
+    /// the mode changed.
+    pub fn set_guided(&mut self, on: bool) -> bool {
+        if on == self.guided.is_some() {
+            return false;
+        }
+        if on {
+            self.guided = Some(Guided {
+                since: self.time,
+                held: self.servos.each_ref().map(|s| s.position()),
+            });
+            return true;
+        }
+        self.guided = None;
+        // Bumpless: the reference continues from where each joint is and how it moves, and the
+        // integral holds the gravity torque.
+        let q: [f64; JOINT_COUNT] = std::array::from_fn(|i| self.servos[i].position());
+        let gravity = self.model.gravity_torques(&q);
+        for i in 0..JOINT_COUNT {
+            let limits = self.model.joint(i).limits;
+            let position = limits.clamp_position(q[i]);
+            let velocity = self.servos[i]
+                .velocity()
+                .clamp(-limits.velocity_max, limits.velocity_max);
+            self.servos[i].set_integral(gravity[i]);
+            let from = SetPoint { position, velocity };
+            let end = limits.clamp_position(position + velocity * self.period_s);
+            self.segments[i] =
+                Segment::new(Interpolation::Linear, self.period_s, from, end, velocity);
+            self.hold[i] = JointCommand { position, velocity };
+        }
+        self.segment_start = self.time;
+        true
+    }
+
     /// Clears every latched fault (the `ResetFault` command). After a WATCHDOG fault the
     /// simulator awaits a new target, holding where it is.
     pub fn reset_faults(&mut self) {
@@ -801,14 +880,28 @@ impl Simulator {
         let gravity = self.model.gravity_torques(&q);
         let inertia = self.model.effective_inertia(&q);
         let link_up = self.phase.link_up();
+        let guided = self.guided;
         for i in 0..JOINT_COUNT {
-            let load = Load {
+            let mut load = Load {
                 inertia: inertia[i],
                 gravity: gravity[i],
                 external: self.push_torque(i, t),
             };
-            let report = self.servos[i].step(reference[i], load, DT);
-            if link_up {
+            let report = match (&guided, &self.params.teacher) {
+                (Some(g), teacher) => {
+                    if let Some(hand) = teacher {
+                        let now = t.as_nanos() as f64 * 1e-9;
+                        let since = t.saturating_since(g.since).as_secs_f64();
+                        if let Some(aim) = hand.aim(i, now, since, g.held[i]) {
+                            let s = &self.servos[i];
+                            load.external += hand.torque(aim, s.position(), s.velocity());
+                        }
+                    }
+                    self.servos[i].step_guided(reference[i], load, self.params.guided, DT)
+                }
+                (None, _) => self.servos[i].step(reference[i], load, DT),
+            };
+            if link_up && guided.is_none() {
                 self.stats.tracking[i].record(report.error);
             }
             if report.saturated {

@@ -32,9 +32,10 @@ pub struct CtlArgs {
 #[derive(Debug, clap::Subcommand)]
 pub enum CtlCommand {
     /// Switch mode at the next tick: learn (follow and learn the demonstration), replay (play the
-    /// learned movement) or hold (hold the posture).
+    /// learned movement), hold (hold the posture) or teach (the arm yields to a guiding hand and
+    /// the daemon learns from its measured joints).
     Mode {
-        /// learn, replay or hold.
+        /// learn, replay, hold or teach.
         mode: String,
     },
     /// Modulate the replay: `omega=RAD_PER_S` (0 to 37.7, i.e. 6 Hz), `r=FACTOR` (0 to 3; 1 = the
@@ -107,7 +108,7 @@ pub fn run(args: CtlArgs) -> Result<()> {
     let command = match &args.command {
         CtlCommand::Mode { mode } => Command::SetMode(
             rhythm_daemon::daemon::parse_mode(mode)
-                .ok_or_else(|| anyhow!("mode `{mode}`: expected learn, replay or hold"))?,
+                .ok_or_else(|| anyhow!("mode `{mode}`: expected learn, replay, hold or teach"))?,
         ),
         CtlCommand::Set { values } => Command::Modulate(modulation(values)?),
         CtlCommand::Save { name: n } => Command::Save(name(n)?),

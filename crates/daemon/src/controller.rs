@@ -28,6 +28,14 @@
 //!
 //! **Modes** switch at a tick boundary: the learner's own switch leaves y, z and Φ where they
 //! are, and the shaper carries the target on from its last command, so no target jumps.
+//!
+//! **Teach** (kinesthetic teaching, the arm guided by a hand): the learner learns from the
+//! robot's measured joints, mapped back into the DOF's units by the mapping (ỹ; in joint space
+//! `(q − offset) / scale`, no inverse kinematics), interpolated at each learner tick between the
+//! joint states on either side of it by their arrival; the targets follow the measured posture,
+//! so the joint server's watchdog keeps seeing a stream that goes where the arm is. Leaving
+//! teach re-seeds the shaper from the measured state, so a replay starts from where the hand
+//! left the arm.
 
 use rhythm_learner::{Learner, Mode as LearnerMode};
 use rhythm_robot::{JOINT_COUNT, RobotModel, TargetShaper};
@@ -117,6 +125,7 @@ pub fn mode_str(mode: Mode) -> &'static str {
         Mode::Learn => "learn",
         Mode::Replay => "replay",
         Mode::Hold => "hold",
+        Mode::Teach => "teach",
     }
 }
 
@@ -298,6 +307,8 @@ impl Outcome {
 }
 
 const SENT: usize = 32;
+/// Joint states kept for teach mode's interpolation (at 100 Hz, 80 ms: beyond `delay_ms`).
+const TAUGHT: usize = 8;
 
 /// The loop's pure core; see the module documentation.
 #[derive(Debug)]
@@ -311,6 +322,9 @@ pub struct Controller {
     shaper: TargetShaper,
     link: LinkState,
     joint_state: Option<(u64, JointState)>,
+    /// The latest joint states' arrival times and positions, oldest overwritten first.
+    taught: [(u64, [f64; JOINT_COUNT]); TAUGHT],
+    taught_next: usize,
     resync: bool,
     /// When the last target was shaped (the wake-up's time, ns).
     last_target_at: Option<u64>,
@@ -393,6 +407,8 @@ impl Controller {
             model: model.clone(),
             link: LinkState::Waiting,
             joint_state: None,
+            taught: [(0, [f64::NAN; JOINT_COUNT]); TAUGHT],
+            taught_next: 0,
             resync: false,
             last_target_at: None,
             resync_after: None,
@@ -526,7 +542,9 @@ impl Controller {
         }
         self.counters.joint_states += 1;
         self.joint_state = Some((arrival, *state));
-        if self.link == LinkState::Up && self.mode != Mode::Hold {
+        self.taught[self.taught_next] = (arrival, state.positions);
+        self.taught_next = (self.taught_next + 1) % TAUGHT;
+        if self.link == LinkState::Up && !matches!(self.mode, Mode::Hold | Mode::Teach) {
             self.record_tracking(state);
         }
     }
@@ -565,8 +583,12 @@ impl Controller {
                 self.learner.set_mode(LearnerMode::Replay);
                 self.capture_base_r();
             }
-            Mode::Learn => self.learner.set_mode(LearnerMode::Learn),
+            Mode::Learn | Mode::Teach => self.learner.set_mode(LearnerMode::Learn),
             Mode::Hold => {}
+        }
+        if self.mode == Mode::Teach {
+            // The hand moved the arm: the targets continue from where it is.
+            self.resync = true;
         }
         self.mode = mode;
         Outcome::ok("switched", true)
@@ -698,6 +720,26 @@ impl Controller {
                 // The argument is ignored in replay.
                 let _ = self.learner.step(None);
             }
+            Mode::Teach => {
+                let present = self.measured_at(t);
+                self.presence = if present {
+                    Presence::Interpolated
+                } else {
+                    Presence::NoData
+                };
+                let demo = present.then_some(&self.demo[..n]);
+                if self.learner.step(demo).is_err() {
+                    self.counters.rejected_samples += 1;
+                    self.counters.rejected_by_learner += 1;
+                    let _ = self.learner.step(None);
+                } else if present {
+                    self.since_checkpoint += 1;
+                    let learner = &self.learner;
+                    if (0..n).all(|d| learner.locked(learner.clock_of(d))) {
+                        self.counters.learned_ticks += 1;
+                    }
+                }
+            }
             Mode::Learn => {
                 self.presence = self.inputs.sample_at(t, &mut self.raw[..n]);
                 if self.inputs.counters.restarts != self.restarts {
@@ -720,6 +762,41 @@ impl Controller {
             }
         }
         self.counters.learner_ticks += 1;
+    }
+
+    /// Teach mode: the measured joints at daemon time `t`, interpolated between the joint
+    /// states that arrived on either side of it, mapped into the DOF's units (ỹ) into `demo`.
+    /// False without a fresh joint state, or with a value that is not finite.
+    fn measured_at(&mut self, t: u64) -> bool {
+        let n = self.n_dof;
+        if self.link != LinkState::Up {
+            return false;
+        }
+        let (mut before, mut after): (Option<usize>, Option<usize>) = (None, None);
+        for (i, (arrival, q)) in self.taught.iter().enumerate() {
+            if !q[0].is_finite() {
+                continue;
+            }
+            if *arrival <= t && before.is_none_or(|b| self.taught[b].0 < *arrival) {
+                before = Some(i);
+            }
+            if *arrival > t && after.is_none_or(|a| self.taught[a].0 > *arrival) {
+                after = Some(i);
+            }
+        }
+        let q: [f64; JOINT_COUNT] = match (before, after) {
+            (Some(b), Some(a)) => {
+                let ((ta, qa), (tb, qb)) = (self.taught[b], self.taught[a]);
+                let s = (t - ta) as f64 / (tb - ta) as f64;
+                std::array::from_fn(|j| qa[j] + s * (qb[j] - qa[j]))
+            }
+            (Some(b), None) => self.taught[b].1,
+            (None, Some(a)) => self.taught[a].1,
+            (None, None) => return false,
+        };
+        self.mapping.measured(&q, &mut self.demo[..n]);
+        self.raw[..n].copy_from_slice(&self.demo[..n]);
+        self.demo[..n].iter().all(|v| v.is_finite())
     }
 
     /// Normalises this tick's raw demonstration into `demo` by each DOF's range (every range
@@ -797,6 +874,9 @@ impl Controller {
         let n = self.n_dof;
         let positions = if self.mode == Mode::Hold {
             self.shaper.hold()
+        } else if let (Mode::Teach, Some((_, s))) = (self.mode, &self.joint_state) {
+            // The hand moves the arm: the targets follow where it is.
+            self.shaper.step_tracking(&s.positions, &s.velocities)
         } else {
             let desired = self.mapping.desired(&self.y[..n], &self.ydot[..n]);
             if !desired.converged {

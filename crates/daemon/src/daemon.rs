@@ -370,6 +370,7 @@ impl Daemon {
             },
             robot_key,
             robot_faults: 0,
+            teaching: false,
         };
         let io_thread = std::thread::Builder::new()
             .name("rhythm-io".into())
@@ -506,6 +507,9 @@ struct Supervisor {
     robot_key: Option<ControlKey>,
     /// The robot's latched faults as last reported by the loop.
     robot_faults: u32,
+    /// Whether the joint server was put in guided mode for teach (and must be made stiff
+    /// again when the daemon leaves it).
+    teaching: bool,
 }
 
 async fn next_signal(signal: &mut Option<tokio::signal::unix::Signal>) {
@@ -638,6 +642,21 @@ impl Supervisor {
         let to = Some((from, control.counter));
         let asked = match control.command {
             Command::SetMode(mode) => {
+                // Teach needs the arm guided (it yields to the hand); leaving teach needs it
+                // stiff again before anything else moves it. Either is asked of the joint
+                // server first, and the switch is refused if it does not answer.
+                if mode == Mode::Teach || self.teaching {
+                    let guided = mode == Mode::Teach;
+                    let robot_mode = if guided { Mode::Teach } else { Mode::Hold };
+                    if let Err(e) = self.forward_robot(Command::SetMode(robot_mode)).await {
+                        let what = if guided { "enter" } else { "leave" };
+                        let text = format!("the joint server did not {what} guided mode: {e}");
+                        tracing::warn!("{text}");
+                        send_reply(socket, from, control.counter, ReplyCode::Failed, &text).await;
+                        return;
+                    }
+                    self.teaching = guided;
+                }
                 self.ask(LoopCommand::SetMode { id: 0, mode }, to, Waiting::Outcome)
             }
             Command::Modulate(modulation) => self.ask(
@@ -716,10 +735,16 @@ impl Supervisor {
     /// Forwards a ResetFault to the joint server's control address (signed with its key, if
     /// configured): its answer, or why there was none.
     async fn forward_reset(&self) -> Result<String, String> {
+        self.forward_robot(Command::ResetFault).await
+    }
+
+    /// Sends `command` to the joint server's control address (signed with its key, if
+    /// configured): its answer, or why there was none.
+    async fn forward_robot(&self, command: Command) -> Result<String, String> {
         let (to, key) = (self.robot_control, self.robot_key.clone());
         let timeout = Duration::from_millis(500);
         let asked = tokio::task::spawn_blocking(move || {
-            crate::client::request(to, key.as_ref(), Command::ResetFault, timeout)
+            crate::client::request(to, key.as_ref(), command, timeout)
         })
         .await;
         match asked {
@@ -995,12 +1020,13 @@ async fn send_reply(
     }
 }
 
-/// The mode a [`Mode`] word names (`learn`, `replay`, `hold`).
+/// The mode a [`Mode`] word names (`learn`, `replay`, `hold`, `teach`).
 pub fn parse_mode(word: &str) -> Option<Mode> {
     match word {
         "learn" => Some(Mode::Learn),
         "replay" => Some(Mode::Replay),
         "hold" => Some(Mode::Hold),
+        "teach" => Some(Mode::Teach),
         _ => None,
     }
 }

@@ -99,8 +99,8 @@ impl Plan {
                 _ if may_learn => Action::Learn,
                 _ => Action::Replay,
             },
-            // The run ends learning phases itself, once the clocks have locked.
-            Mode::Learn => Action::Replay,
+            // The run ends learning phases itself, once the clocks have locked; it never teaches.
+            Mode::Learn | Mode::Teach => Action::Replay,
         };
         (gap, action)
     }

@@ -111,6 +111,7 @@ fn mode_name(mode: Mode) -> &'static str {
         Mode::Learn => "learn",
         Mode::Replay => "replay",
         Mode::Hold => "hold",
+        Mode::Teach => "teach",
     }
 }
 

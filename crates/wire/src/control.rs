@@ -53,6 +53,10 @@ pub enum Mode {
     Replay,
     /// Hold the current position. Code 3.
     Hold,
+    /// Kinesthetic teaching: learn from the robot's measured joints while a hand guides the arm
+    /// (a joint server in guided mode). Sent to the simulator, it enters guided mode; any other
+    /// mode leaves it. Code 4.
+    Teach,
 }
 
 impl Mode {
@@ -61,6 +65,7 @@ impl Mode {
             Mode::Learn => 1,
             Mode::Replay => 2,
             Mode::Hold => 3,
+            Mode::Teach => 4,
         }
     }
 
@@ -69,6 +74,7 @@ impl Mode {
             1 => Some(Mode::Learn),
             2 => Some(Mode::Replay),
             3 => Some(Mode::Hold),
+            4 => Some(Mode::Teach),
             _ => None,
         }
     }

@@ -3,6 +3,7 @@
 //! clock. No test asserts wall-clock timing.
 
 mod faults;
+mod guided;
 mod sessions;
 mod targets;
 mod tracking;

@@ -88,6 +88,7 @@ pub fn commands() -> Vec<Command> {
         Command::SetMode(Mode::Learn),
         Command::SetMode(Mode::Replay),
         Command::SetMode(Mode::Hold),
+        Command::SetMode(Mode::Teach),
         Command::Modulate(Modulation {
             omega: Some(1.0),
             r: Some(0.0),

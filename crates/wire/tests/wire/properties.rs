@@ -107,8 +107,13 @@ fn command() -> impl Strategy<Value = Command> {
             })
         });
     prop_oneof![
-        prop_oneof![Just(Mode::Learn), Just(Mode::Replay), Just(Mode::Hold)]
-            .prop_map(Command::SetMode),
+        prop_oneof![
+            Just(Mode::Learn),
+            Just(Mode::Replay),
+            Just(Mode::Hold),
+            Just(Mode::Teach)
+        ]
+        .prop_map(Command::SetMode),
         modulation,
         name().prop_map(Command::Save),
         name().prop_map(Command::Load),

@@ -361,10 +361,10 @@ fn control_values() {
             },
         ),
         (
-            patch(&mode, 14, &[4]),
+            patch(&mode, 14, &[5]),
             ValueError::UnknownCode {
                 field: field("mode"),
-                code: 4,
+                code: 5,
             },
         ),
         (

@@ -168,13 +168,15 @@ pub enum ArmName {
     Right,
     /// Joints 4–7.
     Left,
+    /// Both hands (two-handed movements): DOF 0–1 the right hand, DOF 2–3 the left.
+    Both,
 }
 
 impl ArmName {
-    /// The robot crate's arm.
+    /// The robot crate's arm (for both: the right, whose hand DOF 0–1 give).
     pub fn arm(self) -> rhythm_robot::Arm {
         match self {
-            ArmName::Right => rhythm_robot::Arm::Right,
+            ArmName::Right | ArmName::Both => rhythm_robot::Arm::Right,
             ArmName::Left => rhythm_robot::Arm::Left,
         }
     }
@@ -198,7 +200,8 @@ pub struct JointMap {
 pub struct MappingConfig {
     /// `"task"` or `"joint"`.
     pub space: Space,
-    /// Task space: the arm whose hand follows the DOF.
+    /// Task space: the arm whose hand follows the DOF (`"right"`, `"left"`), or `"both"`: four
+    /// DOF, the right hand's u, v then the left hand's, each arm solved by its own IK.
     pub arm: ArmName,
     /// Task space with 3 DOF: extent (m) of the third DOF along x (forwards), centred on the
     /// workspace rectangle.
@@ -507,6 +510,17 @@ impl DaemonConfig {
         }
         let m = &self.mapping;
         match m.space {
+            Space::Task if m.arm == ArmName::Both => {
+                if n != 4 {
+                    return Err(invalid(
+                        "mapping.space",
+                        format!(
+                            "task space for both arms needs 4 DOF (the right hand's u, v, then \
+                             the left hand's), got {n}"
+                        ),
+                    ));
+                }
+            }
             Space::Task => {
                 if !(2..=3).contains(&n) {
                     return Err(invalid(

@@ -2,6 +2,8 @@
 //! the DOF's units (ỹ, for slow-down feedback and status).
 //!
 //! * **Joint space**: DOF `d` drives joint `j`: `q_j = offset + scale · y_d`, `q̇_j = scale · ẏ_d`.
+//! * **Both hands**: task space for the two arms: DOF 0–1 are the right hand's (u, v), DOF 2–3
+//!   the left hand's, each arm solved as below by its own IK.
 //! * **Task space**: the DOF are a normalised hand position on the arm's workspace rectangle
 //!   (`u` = DOF 0 along the robot's left, `v` = DOF 1 up, and with a third DOF `w` forwards over
 //!   `depth`), solved by the robot crate's limit-respecting IK, warm-started from the previous
@@ -28,7 +30,14 @@ enum Kind {
         seed: Vector4<f64>,
         options: IkOptions,
     },
+    Both {
+        seeds: [Vector4<f64>; 2],
+        options: IkOptions,
+    },
 }
+
+/// The arms of a two-handed mapping, in DOF order.
+const HANDS: [Arm; 2] = [Arm::Right, Arm::Left];
 
 /// The joint velocity that moves the hand at `pdot` from `q`: the damped pseudo-inverse of the
 /// Jacobian, with the joints that sit on a limit and would be pushed past it frozen (their
@@ -88,6 +97,13 @@ impl Mapping {
     pub fn new(config: &MappingConfig, model: &RobotModel) -> Self {
         let kind = match config.space {
             Space::Joint => Kind::Joint(config.joints.clone()),
+            Space::Task if config.arm == crate::config::ArmName::Both => {
+                let rest = model.rest_configuration();
+                Kind::Both {
+                    seeds: HANDS.map(|a| a.joints_of(&rest)),
+                    options: IkOptions::default(),
+                }
+            }
             Space::Task => {
                 let arm = config.arm.arm();
                 Kind::Task {
@@ -108,8 +124,10 @@ impl Mapping {
     /// Positions for the joints no DOF drives, and the IK's warm start: the robot's posture.
     pub fn set_hold(&mut self, q: &[f64; JOINT_COUNT]) {
         self.hold = *q;
-        if let Kind::Task { arm, seed, .. } = &mut self.kind {
-            *seed = arm.joints_of(q);
+        match &mut self.kind {
+            Kind::Task { arm, seed, .. } => *seed = arm.joints_of(q),
+            Kind::Both { seeds, .. } => *seeds = HANDS.map(|a| a.joints_of(q)),
+            Kind::Joint(_) => {}
         }
     }
 
@@ -123,14 +141,22 @@ impl Mapping {
                     mask.insert(arm.joint_index(kind));
                 }
             }
+            Kind::Both { .. } => {
+                for arm in HANDS {
+                    for kind in rhythm_robot::JointKind::ALL {
+                        mask.insert(arm.joint_index(kind));
+                    }
+                }
+            }
         }
         mask
     }
 
-    /// The task-space arm, if any.
+    /// The task-space arm, if any (with both hands, the right, whose hand DOF 0–1 give).
     pub fn arm(&self) -> Option<Arm> {
         match self.kind {
             Kind::Task { arm, .. } => Some(arm),
+            Kind::Both { .. } => Some(Arm::Right),
             Kind::Joint(_) => None,
         }
     }
@@ -167,41 +193,44 @@ impl Mapping {
                 let target =
                     self.point(arm, depth, y)
                         .unwrap_or(Point3::new(f64::NAN, f64::NAN, f64::NAN));
-                let arm_model = self.model.arm(arm);
-                let plane = arm_model.workspace();
                 let Kind::Task { seed, options, .. } = &mut self.kind else {
                     unreachable!("matched as task space above")
                 };
-                match arm_model.solve_ik(&target, seed, options) {
-                    Ok(solution) => {
-                        *seed = solution.joints;
-                        out.converged = solution.converged;
-                        let inside = |x: f64| x.abs() < 1.0;
-                        let mut pdot = Vector3::new(
-                            0.0,
-                            if inside(y[0]) {
-                                0.5 * plane.width() * ydot[0]
-                            } else {
-                                0.0
-                            },
-                            if inside(y[1]) {
-                                0.5 * plane.height() * ydot[1]
-                            } else {
-                                0.0
-                            },
-                        );
-                        if let (Some(&w), Some(&wd)) = (y.get(2), ydot.get(2)) {
-                            pdot.x = if inside(w) { 0.5 * depth * wd } else { 0.0 };
-                        }
-                        let qdot = joint_velocity(arm_model, &solution.joints, &pdot);
-                        arm.set_joints(&mut out.positions, &solution.joints);
-                        arm.set_joints(&mut out.velocities, &qdot);
-                    }
-                    Err(_) => {
-                        // A non-finite y: nothing to follow on this arm; the shaper holds it.
-                        out.converged = false;
-                        arm.set_joints(&mut out.positions, &Vector4::repeat(f64::NAN));
-                    }
+                solve_arm(
+                    &self.model,
+                    arm,
+                    depth,
+                    &target,
+                    y,
+                    ydot,
+                    seed,
+                    options,
+                    &mut out,
+                );
+            }
+            Kind::Both { .. } => {
+                for (h, arm) in HANDS.into_iter().enumerate() {
+                    let (y, ydot) = (&y[2 * h..2 * h + 2], &ydot[2 * h..2 * h + 2]);
+                    let target = self
+                        .model
+                        .arm(arm)
+                        .workspace()
+                        .point(y[0], y[1])
+                        .unwrap_or(Point3::new(f64::NAN, f64::NAN, f64::NAN));
+                    let Kind::Both { seeds, options } = &mut self.kind else {
+                        unreachable!("matched as both hands above")
+                    };
+                    solve_arm(
+                        &self.model,
+                        arm,
+                        0.0,
+                        &target,
+                        y,
+                        ydot,
+                        &mut seeds[h],
+                        options,
+                        &mut out,
+                    );
                 }
             }
         }
@@ -227,6 +256,17 @@ impl Mapping {
                     *w = 2.0 * (p.x - plane.center().x) / depth;
                 }
             }
+            Kind::Both { .. } => {
+                for (h, arm) in HANDS.into_iter().enumerate() {
+                    let arm_model = self.model.arm(arm);
+                    let p = arm_model.hand_position(&arm.joints_of(q));
+                    let (u, v) = arm_model.workspace().normalized(&p);
+                    if let Some(o) = out.get_mut(2 * h..2 * h + 2) {
+                        o[0] = u;
+                        o[1] = v;
+                    }
+                }
+            }
         }
     }
 
@@ -243,7 +283,7 @@ impl Mapping {
                 let (lo, hi) = (a.min(b), a.max(b));
                 (lo.is_finite() && hi.is_finite() && lo < hi).then_some((lo, hi))
             }
-            Kind::Task { .. } => Some((-1.0, 1.0)),
+            Kind::Task { .. } | Kind::Both { .. } => Some((-1.0, 1.0)),
         }
     }
 
@@ -257,7 +297,57 @@ impl Mapping {
     pub fn hand_target(&self, y: &[f64]) -> Option<Point3<f64>> {
         match &self.kind {
             Kind::Task { arm, depth, .. } => self.point(*arm, *depth, y),
+            Kind::Both { .. } => self.point(Arm::Right, 0.0, y.get(..2)?),
             Kind::Joint(_) => None,
+        }
+    }
+}
+
+/// One arm's IK towards the hand point `target` of its normalised DOF `y` (velocities `ydot`;
+/// a third DOF forwards over `depth`), warm-started from and updating `seed`, into `out`.
+#[allow(clippy::too_many_arguments)]
+fn solve_arm(
+    model: &RobotModel,
+    arm: Arm,
+    depth: f64,
+    target: &Point3<f64>,
+    y: &[f64],
+    ydot: &[f64],
+    seed: &mut Vector4<f64>,
+    options: &IkOptions,
+    out: &mut Desired,
+) {
+    let arm_model = model.arm(arm);
+    let plane = arm_model.workspace();
+    match arm_model.solve_ik(target, seed, options) {
+        Ok(solution) => {
+            *seed = solution.joints;
+            out.converged &= solution.converged;
+            let inside = |x: f64| x.abs() < 1.0;
+            let mut pdot = Vector3::new(
+                0.0,
+                if inside(y[0]) {
+                    0.5 * plane.width() * ydot[0]
+                } else {
+                    0.0
+                },
+                if inside(y[1]) {
+                    0.5 * plane.height() * ydot[1]
+                } else {
+                    0.0
+                },
+            );
+            if let (Some(&w), Some(&wd)) = (y.get(2), ydot.get(2)) {
+                pdot.x = if inside(w) { 0.5 * depth * wd } else { 0.0 };
+            }
+            let qdot = joint_velocity(arm_model, &solution.joints, &pdot);
+            arm.set_joints(&mut out.positions, &solution.joints);
+            arm.set_joints(&mut out.velocities, &qdot);
+        }
+        Err(_) => {
+            // A non-finite y: nothing to follow on this arm; the shaper holds it.
+            out.converged = false;
+            arm.set_joints(&mut out.positions, &Vector4::repeat(f64::NAN));
         }
     }
 }
@@ -308,6 +398,36 @@ mod tests {
                 a.velocities[i]
             );
         }
+    }
+
+    #[test]
+    fn both_hands_reach_their_points_each_by_its_own_arm_and_map_back() {
+        let model = RobotModel::hoap2();
+        let config = MappingConfig {
+            arm: ArmName::Both,
+            ..MappingConfig::default()
+        };
+        let mut m = Mapping::new(&config, &model);
+        let y = [0.3, -0.4, -0.2, 0.5];
+        let mut d = m.desired(&[0.0; 4], &[0.0; 4]);
+        for _ in 0..3 {
+            d = m.desired(&y, &[0.0; 4]);
+        }
+        assert!(d.converged);
+        assert!(model.within_limits(&d.positions));
+        let mut back = [0.0; 4];
+        m.measured(&d.positions, &mut back);
+        for i in 0..4 {
+            assert!((back[i] - y[i]).abs() < 1e-6, "{back:?}");
+        }
+        // Each hand is where its own workspace puts it (forward kinematics of its arm alone).
+        for (h, arm) in [Arm::Right, Arm::Left].into_iter().enumerate() {
+            let a = model.arm(arm);
+            let want = a.workspace().point(y[2 * h], y[2 * h + 1]).unwrap();
+            let got = a.hand_position(&arm.joints_of(&d.positions));
+            assert!((want - got).norm() < 1e-6, "{arm:?}: {got} vs {want}");
+        }
+        assert_eq!(m.driven().bits(), 0xff);
     }
 
     #[test]

@@ -56,6 +56,17 @@ impl<'a> Outlet<'a> {
         Ok(sample)
     }
 
+    /// The device number stamped on its samples.
+    pub fn device(&self) -> u16 {
+        self.stamper.device()
+    }
+
+    /// An outlet for another device of the same source (a second hand), into the same queue,
+    /// numbered from 1.
+    pub fn sibling(&self, device: u16) -> Outlet<'a> {
+        Outlet::new(device, self.queue, self.counters, self.stop)
+    }
+
     /// Whether the source should end now.
     pub fn stopped(&self) -> bool {
         self.stop.load(Ordering::Relaxed)

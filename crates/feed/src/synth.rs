@@ -30,6 +30,13 @@
 //!   drum at −a, the right at +a); the right drum sits 0.3 a lower (larger y) than the left, so
 //!   the height channel y alone is a 1-D hitting motion that repeats at f₀ too.
 //!
+//! **Two-handed drumming** (`drumming`, [`Synth::Drumming`]): two hands, four channels (the
+//! right hand's x, y, then the left hand's), sent as two devices. Each hand beats a drum once a
+//! cycle with the stroke above (it lifts by a over 70 % of the cycle and strikes in the last
+//! 30 %), the left half a cycle after the right: the hands alternate. Both sway sideways
+//! together by ±a/4 at the beat, x = c ± a/4·cos φ, the left hand 1.5 a to the left of the
+//! right. Phase, tempo wander, amplitude wander and noise are those of a hand-like movement.
+//!
 //! The paper's signals (`fig3` … `fig14`, [`rhythm_learner::signals::Signal`]) are exact, in the
 //! paper's units, one channel, with no jitter or noise.
 
@@ -336,15 +343,48 @@ pub enum Synth {
     Paper(Signal),
     /// A hand-like movement, two channels (x, y).
     Hand(HandMotion),
+    /// Two-handed drumming, four channels (right x, y, left x, y), two devices; the motion
+    /// gives the tempo, its wander, the amplitude and the noise.
+    Drumming(HandMotion),
 }
 
-/// Every name [`Synth::new`] knows: the paper's signals, then the shapes.
+/// Every name [`Synth::new`] knows: the paper's signals, the shapes, then two-handed drumming.
 pub fn names() -> Vec<&'static str> {
     Signal::ALL
         .iter()
         .map(|s| s.name())
         .chain(Shape::ALL.iter().map(|s| s.name()))
+        .chain([DRUMMING])
         .collect()
+}
+
+/// The name of the two-handed drumming source.
+pub const DRUMMING: &str = "drumming";
+
+/// One hand's drum stroke at phase φ: its lift, 0 on the drum, 1 at the top.
+pub fn stroke(phi: f64) -> f64 {
+    let s = phi.rem_euclid(TAU) / TAU;
+    let w = if s < DRUM_RISE {
+        0.5 * s / DRUM_RISE
+    } else {
+        0.5 + 0.5 * (s - DRUM_RISE) / (1.0 - DRUM_RISE)
+    };
+    (PI * w).sin()
+}
+
+/// Two-handed drumming at t without noise (see the module documentation): right x, y, left x,
+/// y (px, y down).
+pub fn drumming(motion: &HandMotion, t: f64) -> [f64; 4] {
+    let phi = motion.phase(t);
+    let a = motion.amplitude(t);
+    let [cx, cy] = motion.params().center;
+    let sway = 0.25 * a * phi.cos();
+    [
+        cx + 0.75 * a + sway,
+        cy - a * stroke(phi),
+        cx - 0.75 * a + sway,
+        cy - a * stroke(phi + PI),
+    ]
 }
 
 impl Synth {
@@ -356,6 +396,13 @@ impl Synth {
                 None => Ok(Synth::Paper(signal)),
                 Some(_) => Err(SynthError::Exact(signal.name())),
             };
+        }
+        if name == DRUMMING {
+            return Ok(Synth::Drumming(HandMotion::new(
+                Shape::Drums,
+                params.unwrap_or_default(),
+                seed,
+            )?));
         }
         let shape = Shape::from_name(name).ok_or_else(|| SynthError::Unknown(name.into()))?;
         Ok(Synth::Hand(HandMotion::new(
@@ -370,6 +417,15 @@ impl Synth {
         match self {
             Synth::Paper(s) => s.name(),
             Synth::Hand(h) => h.shape().name(),
+            Synth::Drumming(_) => DRUMMING,
+        }
+    }
+
+    /// How many devices it is: 2 for two hands (channels 0–1 and 2–3), else 1.
+    pub fn devices(&self) -> u16 {
+        match self {
+            Synth::Drumming(_) => 2,
+            _ => 1,
         }
     }
 
@@ -378,6 +434,7 @@ impl Synth {
         match self {
             Synth::Paper(_) => &["y"],
             Synth::Hand(_) => &["x", "y"],
+            Synth::Drumming(_) => &["right_x", "right_y", "left_x", "left_y"],
         }
     }
 
@@ -392,6 +449,14 @@ impl Synth {
             Synth::Hand(h) => {
                 out[..2].copy_from_slice(&h.sample(t));
                 2
+            }
+            Synth::Drumming(h) => {
+                let clean = drumming(h, t);
+                let sigma = h.params().noise;
+                for (c, (o, v)) in out[..4].iter_mut().zip(clean).enumerate() {
+                    *o = v + sigma * gaussian(h.seed(), c as u64, t);
+                }
+                4
             }
         }
     }
@@ -438,6 +503,37 @@ impl Draws {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn drumming_hands_alternate_on_a_vertical_beat_and_go_out_as_two_devices() {
+        let params = HandParams::default().exact();
+        let synth = Synth::new(DRUMMING, Some(params), 3).unwrap();
+        assert_eq!(synth.devices(), 2);
+        assert!(names().contains(&DRUMMING));
+        let Synth::Drumming(motion) = &synth else {
+            panic!("{synth:?}")
+        };
+        let half = 0.5 / params.frequency;
+        let mut out = [0.0; 4];
+        for k in 0..400 {
+            let t = 0.013 * k as f64;
+            assert_eq!(synth.sample(t, &mut out), 4);
+            let later = drumming(motion, t + half);
+            // The left hand strikes half a cycle after the right: its height now is the
+            // right's half a cycle later, and both sway sideways together.
+            assert!((out[3] - later[1]).abs() < 1e-9, "at {t}");
+            assert!((out[0] - out[2] - 1.5 * params.amplitude).abs() < 1e-9);
+            // The lift spans the amplitude, from the drum (y = centre) upwards (y smaller).
+            assert!(out[1] <= params.center[1] + 1e-9);
+            assert!(out[1] >= params.center[1] - params.amplitude - 1e-9);
+        }
+        // A strike: the stick is on the drum once a cycle.
+        assert!(stroke(0.0).abs() < 1e-12);
+        assert!(
+            (stroke(TAU * DRUM_RISE) - 1.0).abs() < 1e-12,
+            "at the top 70 % into the cycle"
+        );
+    }
+
     use super::*;
 
     fn hand(shape: Shape, seed: u64) -> HandMotion {
@@ -671,7 +767,7 @@ mod tests {
             names(),
             [
                 "fig3", "fig4", "fig6", "fig8", "fig7", "fig9", "fig10", "fig14", "circle",
-                "figure8", "drums"
+                "figure8", "drums", "drumming"
             ]
         );
         let paper = Synth::new("fig4", None, 0).unwrap();

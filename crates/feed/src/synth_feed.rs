@@ -20,7 +20,8 @@ pub fn sample_count(rate: f64, seconds: f64) -> u64 {
 
 /// Sends `synth` sampled at k/rate, k = 0, 1, …, for `seconds` (forever with `None`) or until the
 /// outlet says stop. A sample's time is k/rate in nanoseconds; ticks missed by more than a
-/// period are skipped, not sent in a burst.
+/// period are skipped, not sent in a burst. A two-handed synth sends the right hand (channels
+/// 0–1) as the outlet's device and the left (2–3) as the next device number.
 pub fn run_synth<C: Clock>(
     synth: &Synth,
     rate: f64,
@@ -31,6 +32,7 @@ pub fn run_synth<C: Clock>(
     let mut ticker = Ticker::new(rate, clock.now())?;
     let end = seconds.map(|s| sample_count(rate, s));
     let mut values = [0.0; MAX_CHANNELS];
+    let mut left = (synth.devices() == 2).then(|| out.sibling(out.device().wrapping_add(1)));
     while !out.stopped() && end.is_none_or(|n| ticker.next_k() < n) {
         let tick = ticker.wait(clock);
         if let Some(n) = end
@@ -43,7 +45,15 @@ pub fn run_synth<C: Clock>(
         }
         out.counters().skipped_ticks(tick.skipped);
         let n = synth.sample(tick.offset_ns as f64 / 1e9, &mut values);
-        out.push(tick.offset_ns, &values[..n], u8::MAX)?;
+        match &mut left {
+            Some(second) => {
+                out.push(tick.offset_ns, &values[..2], u8::MAX)?;
+                second.push(tick.offset_ns, &values[2..n], u8::MAX)?;
+            }
+            None => {
+                out.push(tick.offset_ns, &values[..n], u8::MAX)?;
+            }
+        }
     }
     Ok(())
 }

@@ -7,6 +7,10 @@
 //! timing — and where the recording is. It fails (exit status 1) unless the modulations landed
 //! at the hand as asked: frequency ×2 ± 2 %, half-width ×1.5 ± 5 %, centre moved ± 3 mm.
 //!
+//! `--scenario kinesthetic` and `--scenario drumming` are the paper's other demonstrations
+//! (Sect. 5.3), in `super::scenario`; every scenario writes `report.json` with `scenario`, `ok`
+//! and its `checks` (what, asked, measured, tolerance, ok).
+//!
 //! The daemon learns each DOF's range from the demonstration (the default, as for any user's
 //! feeder in pixels): the figure-8 spans half the arm's workspace rectangle, so that the
 //! half-width ×1.5 and the centre shift stay inside it. A movement asked beyond the rectangle
@@ -50,6 +54,11 @@ pub struct DemoArgs {
     /// Seconds of each phase after learning: replay, Ω ×2, r ×1.5, g.
     #[arg(long = "phase", default_value_t = 5.0, value_name = "S")]
     pub phase_seconds: f64,
+    /// Which demonstration: figure8 (a mouse-like figure-8 → the right hand), kinesthetic (a
+    /// simulated hand guides the arm; the daemon learns its joints) or drumming (two hands
+    /// alternating on a vertical beat → both arms).
+    #[arg(long, value_enum, default_value_t = super::scenario::Scenario::Figure8)]
+    pub scenario: super::scenario::Scenario,
     #[command(flatten)]
     pub config: ConfigArgs,
 }
@@ -61,26 +70,26 @@ const HALF_WIDTH_TOLERANCE: f64 = 0.05;
 const CENTRE_TOLERANCE_MM: f64 = 3.0;
 /// The learner counts as settled when every clock has stayed locked for [`STEADY_S`], after at
 /// least [`MIN_LEARN_S`] of learning. (Ω itself wanders with the demonstration's tempo.)
-const STEADY_S: f64 = 3.0;
-const MIN_LEARN_S: f64 = 5.0;
+pub(super) const STEADY_S: f64 = 3.0;
+pub(super) const MIN_LEARN_S: f64 = 5.0;
 
-fn wall_ns() -> u64 {
+pub(super) fn wall_ns() -> u64 {
     SystemTime::now()
         .duration_since(UNIX_EPOCH)
         .map_or(0, |d| d.as_nanos() as u64)
 }
 
 /// Everything the demo started, stopped in order however the demo ends.
-struct Rig {
-    daemon: Option<DaemonHandle>,
-    sim_stop: Arc<AtomicBool>,
-    sim: Option<JoinHandle<Result<rhythm_sim::Report, rhythm_sim::RuntimeError>>>,
-    feed_stop: Arc<AtomicBool>,
-    feed: Option<JoinHandle<Result<u64>>>,
+pub(super) struct Rig {
+    pub(super) daemon: Option<DaemonHandle>,
+    pub(super) sim_stop: Arc<AtomicBool>,
+    pub(super) sim: Option<JoinHandle<Result<rhythm_sim::Report, rhythm_sim::RuntimeError>>>,
+    pub(super) feed_stop: Arc<AtomicBool>,
+    pub(super) feed: Option<JoinHandle<Result<u64>>>,
 }
 
 impl Rig {
-    fn stop(&mut self) -> (Option<Summary>, Option<Value>) {
+    pub(super) fn stop(&mut self) -> (Option<Summary>, Option<Value>) {
         self.feed_stop.store(true, Ordering::SeqCst);
         if let Some(f) = self.feed.take() {
             let _ = f.join();
@@ -106,13 +115,13 @@ impl Drop for Rig {
     }
 }
 
-struct Control {
-    to: SocketAddr,
-    key: Option<ControlKey>,
+pub(super) struct Control {
+    pub(super) to: SocketAddr,
+    pub(super) key: Option<ControlKey>,
 }
 
 impl Control {
-    fn send(&self, command: Command) -> Result<String> {
+    pub(super) fn send(&self, command: Command) -> Result<String> {
         let reply = client::request(self.to, self.key.as_ref(), command, Duration::from_secs(2))?;
         if reply.code != ReplyCode::Ok {
             bail!(
@@ -124,13 +133,13 @@ impl Control {
         Ok(reply.text.as_str().to_owned())
     }
 
-    fn status(&self) -> Result<Value> {
+    pub(super) fn status(&self) -> Result<Value> {
         let text = self.send(Command::Status)?;
         serde_json::from_str(&text).context("status is not JSON")
     }
 }
 
-fn floats(v: &Value) -> Vec<f64> {
+pub(super) fn floats(v: &Value) -> Vec<f64> {
     v.as_array()
         .map(|a| a.iter().filter_map(Value::as_f64).collect())
         .unwrap_or_default()
@@ -217,6 +226,9 @@ fn measure(
 pub fn run(args: DemoArgs) -> Result<()> {
     if !(args.phase_seconds.is_finite() && (2.0..=60.0).contains(&args.phase_seconds)) {
         bail!("--phase must be 2 to 60 s, got {}", args.phase_seconds);
+    }
+    if args.scenario != super::scenario::Scenario::Figure8 {
+        return super::scenario::run(args);
     }
     let mut config = args.config.load()?;
     let store = args.out.join("store");
@@ -556,8 +568,10 @@ pub fn run(args: DemoArgs) -> Result<()> {
             "centre_mm": m.map(|m| [m.centre_mm.0, m.centre_mm.1]),
         })).collect::<Vec<_>>(),
         "status": last, "simulator": sim_report, "checkpoints": summary.checkpoints,
-        "checks": match &checks { Ok(c) | Err(c) => c.json.clone() },
+        "modulation": match &checks { Ok(c) | Err(c) => c.json.clone() },
         "passed": checks.is_ok(),
+        "scenario": "figure8", "ok": checks.is_ok(),
+        "checks": figure8_checks(&motions, (moved(0) * scale_mm.0, moved(1) * scale_mm.1)),
     });
     rhythm_io::AtomicFile::write(&report_path, format!("{report:#}\n").as_bytes())?;
     match &summary.recorded {
@@ -576,6 +590,53 @@ pub fn run(args: DemoArgs) -> Result<()> {
             c.text
         ),
     }
+}
+
+/// The modulation check as the scenarios' `checks`: what, asked, measured, tolerance, ok.
+fn figure8_checks(motions: &[Option<Motion>], shift_mm: (f64, f64)) -> Value {
+    let get = |i: usize| motions.get(i).copied().flatten();
+    let mut checks = Vec::new();
+    if let (Some(base), Some(fast), Some(wide), Some(moved)) = (get(0), get(1), get(2), get(3)) {
+        let frequency = fast.frequency_hz / base.frequency_hz;
+        let half_width = wide.half_width_mm / base.half_width_mm;
+        checks.push(super::scenario::check(
+            "Ω ×2: x frequency ratio",
+            2.0,
+            frequency,
+            2.0 * FREQUENCY_TOLERANCE,
+        ));
+        checks.push(super::scenario::check(
+            "r ×1.5: x half-width ratio",
+            1.5,
+            half_width,
+            1.5 * HALF_WIDTH_TOLERANCE,
+        ));
+        for (k, axis) in ["y", "z"].into_iter().enumerate() {
+            let (asked, measured) = if k == 0 {
+                (shift_mm.0, moved.centre_mm.0 - base.centre_mm.0)
+            } else {
+                (shift_mm.1, moved.centre_mm.1 - base.centre_mm.1)
+            };
+            checks.push(super::scenario::check(
+                if axis == "y" {
+                    "g: centre moved along y, mm"
+                } else {
+                    "g: centre moved along z, mm"
+                },
+                asked,
+                measured,
+                CENTRE_TOLERANCE_MM,
+            ));
+        }
+    } else {
+        checks.push(super::scenario::check(
+            "every phase measured",
+            4.0,
+            motions.iter().filter(|m| m.is_some()).count() as f64,
+            0.0,
+        ));
+    }
+    Value::Array(checks)
 }
 
 /// The modulation check's verdict: a line for the report and its figures.

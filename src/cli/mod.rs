@@ -9,6 +9,7 @@ pub mod plot;
 pub mod recognize;
 pub mod replay;
 pub mod repro;
+pub mod scenario;
 pub mod sim;
 pub mod soak;
 

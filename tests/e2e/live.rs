@@ -351,6 +351,11 @@ fn the_demo_lands_its_modulations_at_the_hand_as_asked() {
         serde_json::from_str(&std::fs::read_to_string(d.join("demo/report.json")).unwrap())
             .unwrap();
     assert_eq!(report["passed"], true, "{stdout}");
+    assert_eq!(report["scenario"], "figure8");
+    assert_eq!(report["ok"], true, "{stdout}");
+    let checks = report["checks"].as_array().unwrap();
+    assert_eq!(checks.len(), 4, "{stdout}");
+    assert!(checks.iter().all(|c| c["ok"] == true), "{stdout}");
     let phases = report["phases"].as_array().unwrap();
     assert_eq!(phases.len(), 4);
     for p in phases {
@@ -368,12 +373,93 @@ fn the_demo_lands_its_modulations_at_the_hand_as_asked() {
     let centre = |i: usize, k: usize| phases[i]["centre_mm"][k].as_f64().unwrap();
     assert!((hz(1) / hz(0) / 2.0 - 1.0).abs() <= 0.02, "{stdout}");
     assert!((mm(2) / mm(0) / 1.5 - 1.0).abs() <= 0.05, "{stdout}");
-    let asked = &report["checks"]["centre_asked_mm"];
+    let asked = &report["modulation"]["centre_asked_mm"];
     for k in 0..2 {
         let moved = centre(3, k) - centre(0, k);
         assert!(
             (moved - asked[k].as_f64().unwrap()).abs() <= 3.0,
             "{stdout}"
         );
+    }
+}
+
+/// Runs `rhythm demo --scenario NAME` (shorter phases, seeded) and returns its report.
+fn scenario(name: &str, seed: &str) -> (Value, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let out = rhythm(
+        d,
+        &[
+            "demo",
+            "--scenario",
+            name,
+            "--out",
+            "out",
+            "--seed",
+            seed,
+            "--phase",
+            "4",
+        ],
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    let report: Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("out/report.json")).unwrap()).unwrap();
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(report["scenario"], name);
+    assert_eq!(report["ok"], true, "{stdout}");
+    for c in report["checks"].as_array().unwrap() {
+        assert!(
+            c["what"].is_string()
+                && c["asked"].is_number()
+                && c["measured"].is_number()
+                && c["tolerance"].is_number()
+                && c["ok"] == true,
+            "{c}\n{stdout}"
+        );
+    }
+    (report, stdout)
+}
+
+#[test]
+fn kinesthetic_teaching_replays_the_taught_joints_from_where_the_hand_left_the_arm() {
+    let (report, stdout) = scenario("kinesthetic", "3");
+    let joints = report["joints"].as_array().unwrap();
+    assert_eq!(joints.len(), 2, "{stdout}");
+    // The teacher's hand moves each joint by 0.35 rad at 0.75 Hz ± 4 %: the taught figures,
+    // measured on the arm in guided mode, are the hand's movement.
+    for j in joints {
+        let taught_hz = j["frequency_hz"][0].as_f64().unwrap();
+        let taught_rad = j["amplitude_rad"][0].as_f64().unwrap();
+        assert!((taught_hz / 0.75 - 1.0).abs() < 0.05, "{j}");
+        assert!((taught_rad / 0.35 - 1.0).abs() < 0.1, "{j}");
+    }
+    let checks = report["checks"].as_array().unwrap();
+    assert!(
+        checks
+            .iter()
+            .any(|c| c["what"].as_str().unwrap().starts_with("teach → replay")),
+        "{stdout}"
+    );
+}
+
+#[test]
+fn two_handed_drumming_holds_the_hands_in_anti_phase_through_a_tempo_change() {
+    let (report, stdout) = scenario("drumming", "5");
+    let differences = report["phase_difference"].as_array().unwrap();
+    assert_eq!(differences.len(), 2, "{stdout}");
+    for d in differences {
+        let rad = d["rad"].as_f64().unwrap();
+        assert!((rad - std::f64::consts::PI).abs() <= 0.15, "{d}");
+    }
+    let hands = report["hands"].as_array().unwrap();
+    assert_eq!(hands.len(), 2);
+    for h in hands {
+        let hz = h["frequency_hz"].as_array().unwrap();
+        let ratio = hz[1].as_f64().unwrap() / hz[0].as_f64().unwrap();
+        assert!((ratio / 2.0 - 1.0).abs() < 0.03, "{h}");
     }
 }

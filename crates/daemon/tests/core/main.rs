@@ -7,4 +7,5 @@ mod hostile;
 mod pauses;
 mod stale;
 mod switches;
+mod teach;
 mod units;

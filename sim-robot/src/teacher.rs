@@ -63,8 +63,8 @@ impl Default for TeacherConfig {
             amplitude: vec![0.35, 0.35],
             phase: vec![0.0, std::f64::consts::FRAC_PI_2],
             frequency_hz: 0.75,
-            wander: 0.04,
-            wander_period_s: 7.0,
+            wander: 0.02,
+            wander_period_s: 12.0,
             stiffness: 6.0,
             damping: 0.15,
             torque_max: 4.0,
@@ -279,8 +279,8 @@ mod tests {
             lo = lo.min(w);
             hi = hi.max(w);
         }
-        assert!(lo >= omega * 0.96 - 1e-12 && hi <= omega * 1.04 + 1e-12);
-        assert!(hi - lo > 0.04 * omega, "it does wander: {lo}..{hi}");
+        assert!(lo >= omega * 0.98 - 1e-12 && hi <= omega * 1.02 + 1e-12);
+        assert!(hi - lo > 0.02 * omega, "it does wander: {lo}..{hi}");
         // Over 10 minutes the mean tempo is the nominal one within 0.5 %.
         let mean = t.phase(600.0) / 600.0;
         assert!((mean / omega - 1.0).abs() < 5e-3, "{mean}");

@@ -407,6 +407,14 @@ const TAUGHT: [(usize, &str, f64, f64); 2] =
     [(0, "r_shoulder_pitch", 0.6, 0.6), (3, "r_elbow", 0.5, -0.8)];
 
 fn kinesthetic(args: &DemoArgs) -> Result<()> {
+    // Two cycles at the hand's 0.75 Hz after each phase's transition, to measure one.
+    if args.phase_seconds < 5.0 {
+        bail!(
+            "--phase must be at least 5 s for the kinesthetic scenario (two cycles of the \
+             0.75 Hz movement after each switch's {TRANSITION_S} s transition), got {}",
+            args.phase_seconds
+        );
+    }
     let mut config = args.config.load()?;
     let d = &mut config.daemon;
     // In teach mode the DOF are the measured joints through the joint map; the input entries

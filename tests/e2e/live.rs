@@ -384,7 +384,7 @@ fn the_demo_lands_its_modulations_at_the_hand_as_asked() {
 }
 
 /// Runs `rhythm demo --scenario NAME` (shorter phases, seeded) and returns its report.
-fn scenario(name: &str, seed: &str) -> (Value, String) {
+fn scenario(name: &str, seed: &str, phase: &str) -> (Value, String) {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let out = rhythm(
@@ -398,7 +398,7 @@ fn scenario(name: &str, seed: &str) -> (Value, String) {
             "--seed",
             seed,
             "--phase",
-            "4",
+            phase,
         ],
     );
     let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
@@ -426,7 +426,8 @@ fn scenario(name: &str, seed: &str) -> (Value, String) {
 
 #[test]
 fn kinesthetic_teaching_replays_the_taught_joints_from_where_the_hand_left_the_arm() {
-    let (report, stdout) = scenario("kinesthetic", "3");
+    // 6 s a phase: more than 3 cycles at 0.75 Hz after each transition.
+    let (report, stdout) = scenario("kinesthetic", "3", "6");
     let joints = report["joints"].as_array().unwrap();
     assert_eq!(joints.len(), 2, "{stdout}");
     // The teacher's hand moves each joint by 0.35 rad at 0.75 Hz ± 4 %: the taught figures,
@@ -448,7 +449,7 @@ fn kinesthetic_teaching_replays_the_taught_joints_from_where_the_hand_left_the_a
 
 #[test]
 fn two_handed_drumming_holds_the_hands_in_anti_phase_through_a_tempo_change() {
-    let (report, stdout) = scenario("drumming", "5");
+    let (report, stdout) = scenario("drumming", "5", "4");
     let differences = report["phase_difference"].as_array().unwrap();
     assert_eq!(differences.len(), 2, "{stdout}");
     for d in differences {

@@ -484,7 +484,7 @@ fn subscribe(
                 let what = match sent {
                     Some(true) => "passed to the loop",
                     Some(false) => "dropped: switches arrive faster than one a tick",
-                    None => "refused: not learn, replay or hold",
+                    None => "refused: not learn, replay, hold or teach",
                 };
                 tracing::info!(
                     "ROS 2: {} `{}` {what} ({held} more held back from the log)",

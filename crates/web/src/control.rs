@@ -97,7 +97,7 @@ impl ControlPath {
         let (ok, reply) = self.send(&format!("mode {name}"), Command::SetMode(mode));
         if ok {
             *self.base() = match mode {
-                Mode::Learn => None,
+                Mode::Learn | Mode::Teach => None,
                 Mode::Replay | Mode::Hold => self.omega_now(),
             };
         }

@@ -53,16 +53,20 @@ pub enum Mode {
     Replay,
     /// Hold the current position. Code 3.
     Hold,
+    /// Kinesthetic teaching: learn from the robot's measured joints while a hand guides the arm
+    /// (a joint server in guided mode). Sent to the simulator, it enters guided mode; any other
+    /// mode leaves it. Code 4.
+    Teach,
 }
 
 /// A word that names no [`Mode`].
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("unknown mode `{0}` (learn, replay or hold)")]
+#[error("unknown mode `{0}` (learn, replay, hold or teach)")]
 pub struct UnknownMode(pub String);
 
 impl Mode {
     /// Every mode, in code order.
-    pub const ALL: [Mode; 3] = [Mode::Learn, Mode::Replay, Mode::Hold];
+    pub const ALL: [Mode; 4] = [Mode::Learn, Mode::Replay, Mode::Hold, Mode::Teach];
 
     /// The mode's word, as the CLI, the status and the recordings write it.
     pub const fn as_str(self) -> &'static str {
@@ -70,6 +74,7 @@ impl Mode {
             Mode::Learn => "learn",
             Mode::Replay => "replay",
             Mode::Hold => "hold",
+            Mode::Teach => "teach",
         }
     }
 
@@ -78,6 +83,7 @@ impl Mode {
             Mode::Learn => 1,
             Mode::Replay => 2,
             Mode::Hold => 3,
+            Mode::Teach => 4,
         }
     }
 
@@ -86,6 +92,7 @@ impl Mode {
             1 => Some(Mode::Learn),
             2 => Some(Mode::Replay),
             3 => Some(Mode::Hold),
+            4 => Some(Mode::Teach),
             _ => None,
         }
     }
@@ -100,7 +107,7 @@ impl std::fmt::Display for Mode {
 impl std::str::FromStr for Mode {
     type Err = UnknownMode;
 
-    /// The mode of a word (`learn`, `replay`, `hold`), as [`Mode::as_str`] writes it.
+    /// The mode of a word (`learn`, `replay`, `hold`, `teach`), as [`Mode::as_str`] writes it.
     fn from_str(word: &str) -> Result<Self, UnknownMode> {
         Mode::ALL
             .into_iter()
@@ -389,7 +396,10 @@ mod mode_words {
         for bad in ["", "Learn", "play", "hold "] {
             let e = bad.parse::<Mode>().unwrap_err();
             assert_eq!(e, UnknownMode(bad.to_owned()));
-            assert!(e.to_string().contains("learn, replay or hold"), "{e}");
+            assert!(
+                e.to_string().contains("learn, replay, hold or teach"),
+                "{e}"
+            );
         }
     }
 }

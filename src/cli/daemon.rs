@@ -20,6 +20,10 @@ pub struct DaemonArgs {
     /// MCAP file, which Foxglove opens.
     #[arg(long, value_name = "FILE.mcap")]
     pub record: Option<PathBuf>,
+    /// Serve the recording's channels live to Foxglove on this address (the Foxglove WebSocket
+    /// protocol), e.g. 127.0.0.1:8765; sets `daemon.foxglove.address`.
+    #[arg(long, value_name = "HOST:PORT")]
+    pub foxglove: Option<String>,
     #[command(flatten)]
     pub config: ConfigArgs,
 }
@@ -46,7 +50,10 @@ pub fn init_logging(log: &LogConfig) -> Result<()> {
 
 /// Runs the daemon until it is stopped.
 pub fn run(args: DaemonArgs) -> Result<()> {
-    let config = args.config.load()?;
+    let mut config = args.config.load()?;
+    if let Some(address) = &args.foxglove {
+        config.daemon.foxglove.address = address.clone();
+    }
     if let Some(record) = &args.record {
         rhythm_io::distinct(
             &super::daemon_inputs(&args.config, &config.daemon),

@@ -50,6 +50,10 @@ pub struct DemoArgs {
     /// Seconds of each phase after learning: replay, Ω ×2, r ×1.5, g.
     #[arg(long = "phase", default_value_t = 5.0, value_name = "S")]
     pub phase_seconds: f64,
+    /// Serve the demo live to Foxglove on this address (the Foxglove WebSocket protocol, the
+    /// recording's channels), e.g. 127.0.0.1:8765.
+    #[arg(long, value_name = "HOST:PORT")]
+    pub foxglove: Option<String>,
     #[command(flatten)]
     pub config: ConfigArgs,
 }
@@ -252,6 +256,9 @@ pub fn run(args: DemoArgs) -> Result<()> {
     d.net.control = loopback;
     d.net.joint_state = loopback;
     d.store.dir = store;
+    if let Some(address) = &args.foxglove {
+        d.foxglove.address = address.clone();
+    }
     // Ranges learned from the demonstration (pixels).
     d.input.dofs = ["x", "y"]
         .iter()
@@ -286,6 +293,9 @@ pub fn run(args: DemoArgs) -> Result<()> {
     };
     let mut daemon = Daemon::bind(&config.daemon, &config.learner, options)?;
     let addrs = daemon.addrs();
+    if let Some(foxglove) = addrs.foxglove {
+        eprintln!("Foxglove: open a connection to ws://{foxglove}");
+    }
     let mut sim_config = SimConfig::default();
     sim_config.network.listen = loopback;
     sim_config.network.peer = SocketAddr::from(([127, 0, 0, 1], 0));

@@ -11,6 +11,7 @@ pub mod replay;
 pub mod repro;
 pub mod sim;
 pub mod soak;
+pub mod urdf;
 
 use crate::config::{self, Config};
 use anyhow::Result;
@@ -49,6 +50,8 @@ pub enum Command {
     /// The whole system in one command: the simulated arm, the daemon and a hand-like figure-8;
     /// learn, replay, modulate, and report.
     Demo(demo::DemoArgs),
+    /// Write the URDF of the HOAP-2 arms generated from the robot model (config/hoap2.toml).
+    Urdf(urdf::UrdfArgs),
 }
 
 impl Command {
@@ -66,6 +69,7 @@ impl Command {
             Command::Ctl(a) => ctl::run(a),
             Command::Demo(a) => demo::run(a),
             Command::Soak(a) => soak::run(a),
+            Command::Urdf(a) => urdf::run(a),
         }
     }
 }

@@ -3,6 +3,7 @@
 mod daemon;
 mod faults;
 mod feed_cli;
+mod foxglove_peers;
 mod learn_cli;
 mod live;
 mod plot_cli;

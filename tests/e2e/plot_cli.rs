@@ -131,7 +131,15 @@ fn a_daemon_recording_plots() {
     let writer = {
         let path = path.clone();
         std::thread::spawn(move || {
-            rhythm_daemon::record::record(&path, rx, 0, 1_700_000_000_000_000_000)
+            let channels = rhythm_daemon::channels::Channels::new(
+                vec!["hand_x".into(), "hand_y".into()],
+                rhythm_robot::RobotModel::hoap2(),
+            );
+            let sinks = rhythm_daemon::record::Sinks {
+                file: Some((path, rhythm_daemon::config::Compression::Zstd)),
+                live: None,
+            };
+            rhythm_daemon::record::record(&channels, sinks, rx, 0, 1_700_000_000_000_000_000)
         })
     };
     let mut learner = Learner::new(&LearnerParams::default(), 2).unwrap();
@@ -175,10 +183,10 @@ fn a_daemon_recording_plots() {
     assert!(
         texts
             .iter()
-            .any(|t| t == "dof0: demonstration and learned output"),
+            .any(|t| t == "hand_x: demonstration and learned output"),
         "{texts:?}"
     );
-    assert!(texts.iter().any(|t| t.starts_with("dof0 – dof1 plane")));
+    assert!(texts.iter().any(|t| t.starts_with("hand_x – hand_y plane")));
 }
 
 #[test]

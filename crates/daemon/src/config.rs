@@ -51,6 +51,8 @@ pub struct DaemonConfig {
     pub store: StoreConfig,
     /// The MCAP recorder (`--record`).
     pub record: RecordConfig,
+    /// The live Foxglove WebSocket server (`--foxglove`).
+    pub foxglove: FoxgloveConfig,
     /// Logging to stderr.
     pub log: LogConfig,
 }
@@ -365,11 +367,61 @@ impl Default for StoreConfig {
 pub struct RecordConfig {
     /// Ticks queued for the recorder; a full queue drops ticks (counted), never blocks the loop.
     pub queue: usize,
+    /// How the MCAP chunks are compressed.
+    pub compression: Compression,
 }
 
 impl Default for RecordConfig {
     fn default() -> Self {
-        Self { queue: 2048 }
+        Self {
+            queue: 2048,
+            compression: Compression::Zstd,
+        }
+    }
+}
+
+/// MCAP chunk compression.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Compression {
+    /// Zstandard: the smallest files.
+    Zstd,
+    /// LZ4: faster, larger.
+    Lz4,
+    /// Uncompressed chunks.
+    None,
+}
+
+/// `[daemon.foxglove]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FoxgloveConfig {
+    /// `host:port` of the Foxglove WebSocket server; empty: no server. Clients can only watch
+    /// (the server offers no publishing, parameters or services).
+    pub address: String,
+    /// Messages queued per client; a client that falls behind loses its oldest messages.
+    pub backlog: usize,
+}
+
+impl Default for FoxgloveConfig {
+    fn default() -> Self {
+        Self {
+            address: String::new(),
+            backlog: 1024,
+        }
+    }
+}
+
+impl FoxgloveConfig {
+    /// The server's address, if one is configured.
+    pub fn addr(&self) -> Result<Option<SocketAddr>, ConfigError> {
+        let a = self.address.trim();
+        if a.is_empty() {
+            return Ok(None);
+        }
+        a.parse()
+            .map(Some)
+            .map_err(|_| invalid("foxglove.address", "must be host:port, e.g. 127.0.0.1:8765"))
     }
 }
 
@@ -594,6 +646,10 @@ impl DaemonConfig {
         )?;
         if self.store.dir.as_os_str().is_empty() {
             return Err(invalid("store.dir", "must not be empty"));
+        }
+        self.foxglove.addr()?;
+        if !(1..=1 << 16).contains(&self.foxglove.backlog) {
+            return Err(invalid("foxglove.backlog", "must be 1..=65536 messages"));
         }
         if !(16..=1 << 20).contains(&self.record.queue) {
             return Err(invalid("record.queue", "must be 16..=1048576 ticks"));

@@ -200,8 +200,9 @@ pub struct TickRecord {
     pub targets: Option<[f64; JOINT_COUNT]>,
     /// Their velocities.
     pub target_velocities: [f64; JOINT_COUNT],
-    /// The newest joint state's positions and velocities, if any.
-    pub joint_state: Option<([f64; JOINT_COUNT], [f64; JOINT_COUNT])>,
+    /// The newest joint state's positions (rad), velocities (rad/s) and motor torques (N·m), if
+    /// any.
+    pub joint_state: Option<([f64; JOINT_COUNT], [f64; JOINT_COUNT], [f64; JOINT_COUNT])>,
     /// Robot link.
     pub link: LinkState,
     /// Learner ticks run.
@@ -860,7 +861,7 @@ impl Controller {
         if let Some((_, s)) = &self.joint_state {
             self.mapping
                 .measured(&s.positions, &mut record.measured[..n]);
-            record.joint_state = Some((s.positions, s.velocities));
+            record.joint_state = Some((s.positions, s.velocities, s.torques));
         }
         record.targets = out.targets.map(|t| t.positions);
         record.target_velocities = out

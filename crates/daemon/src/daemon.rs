@@ -21,10 +21,12 @@ use rhythm_wire::{Command, ControlKey, MAX_DATAGRAM, Message, Mode, Reply, Reply
 use serde_json::json;
 use tokio::sync::Notify;
 
+use crate::channels::Channels;
 use crate::config::{ConfigError, DaemonConfig};
 use crate::control::{Gate, RateLimit, read_key, reply_text};
 use crate::controller::{Controller, ControllerError, Settings, check_learner};
-use crate::record::RecordError;
+use crate::live::{Live, LiveError};
+use crate::record::{RecordError, Sinks};
 use crate::runtime::{self, LoopCommand, LoopEvent, LoopShell, Purpose, ShellParts, Timing};
 use crate::snapshot::Snapshot;
 use crate::watch::Watch;
@@ -34,6 +36,9 @@ pub const CHECKPOINT: &str = "checkpoint.json";
 
 /// Snapshot buffers per learner: enough for a checkpoint, a save and a recognise in flight.
 const SNAPSHOTS: usize = 4;
+
+/// The recorder thread: the ticks it wrote.
+type RecorderThread = JoinHandle<Result<u64, RecordError>>;
 
 /// How `rhythm daemon` was started.
 #[derive(Debug, Clone, Default)]
@@ -89,6 +94,9 @@ pub enum DaemonError {
     /// The learner's parameters are invalid.
     #[error("{0}")]
     Learner(String),
+    /// The live Foxglove server could not start.
+    #[error("{0}")]
+    Live(#[from] LiveError),
     /// The recording failed.
     #[error("recording: {0}")]
     Record(#[from] RecordError),
@@ -106,6 +114,8 @@ pub struct Addrs {
     pub control: SocketAddr,
     /// Joint states (targets are sent from here).
     pub joint_state: SocketAddr,
+    /// The live Foxglove WebSocket server, if one runs.
+    pub foxglove: Option<SocketAddr>,
 }
 
 /// What a daemon did, when it has stopped.
@@ -133,6 +143,7 @@ pub struct Daemon {
     learner: Box<Learner>,
     params: LearnerParams,
     options: Options,
+    live: Option<Live>,
 }
 
 fn bind(what: &'static str, key: &'static str, addr: SocketAddr) -> Result<UdpSocket, DaemonError> {
@@ -223,6 +234,15 @@ impl Daemon {
         let input = bind("input samples", "net.input", net.input)?;
         let control = bind("control commands", "net.control", net.control)?;
         let robot = bind("joint states", "net.joint_state", net.joint_state)?;
+        let live = match config.foxglove.addr()? {
+            Some(addr) => {
+                let channels = Channels::new(config.dof_names(), model.clone());
+                let live = Live::start(addr, config.foxglove.backlog, channels.list())?;
+                tracing::info!(address = %live.local_addr(), "Foxglove server listening");
+                Some(live)
+            }
+            None => None,
+        };
         Ok(Self {
             config: config.clone(),
             model,
@@ -235,6 +255,7 @@ impl Daemon {
             learner: Box::new(learner),
             params,
             options,
+            live,
         })
     }
 
@@ -245,6 +266,7 @@ impl Daemon {
             input: local(&self.input, self.config.net.input),
             control: local(&self.control, self.config.net.control),
             joint_state: local(&self.robot, self.config.net.joint_state),
+            foxglove: self.live.as_ref().map(Live::local_addr),
         }
     }
 
@@ -274,6 +296,7 @@ impl Daemon {
             learner,
             params,
             options,
+            live,
         } = self;
         let settings = Settings::new(&config, params.dt);
         let timing = Timing {
@@ -290,25 +313,33 @@ impl Daemon {
         let (command_tx, command_rx) = crossbeam_channel::bounded(64);
         let (event_tx, event_rx) = crossbeam_channel::bounded(256);
 
-        let mut recorder: Option<(PathBuf, JoinHandle<Result<u64, RecordError>>)> = None;
-        let record_tx = match &options.record {
-            Some(path) => {
+        let mut recorder: Option<(Option<PathBuf>, RecorderThread)> = None;
+        let record_tx = if options.record.is_some() || live.is_some() {
+            if let Some(path) = &options.record {
                 // Fail now, not in the thread, if the file cannot be created.
                 std::fs::File::create(path).map_err(|source| RecordError::Io {
                     path: path.clone(),
                     source,
                 })?;
-                let (tx, rx) = crossbeam_channel::bounded(config.record.queue);
-                let (mono, wall) = (crate::rt::monotonic_ns(), crate::rt::realtime_ns());
-                let p = path.clone();
-                let handle = std::thread::Builder::new()
-                    .name("rhythm-record".into())
-                    .spawn(move || crate::record::record(&p, rx, mono, wall))
-                    .map_err(|e| DaemonError::Thread(format!("cannot start the recorder: {e}")))?;
-                recorder = Some((path.clone(), handle));
-                Some(tx)
             }
-            None => None,
+            let (tx, rx) = crossbeam_channel::bounded(config.record.queue);
+            let (mono, wall) = (crate::rt::monotonic_ns(), crate::rt::realtime_ns());
+            let channels = Channels::new(config.dof_names(), model.clone());
+            let sinks = Sinks {
+                file: options
+                    .record
+                    .clone()
+                    .map(|p| (p, config.record.compression)),
+                live,
+            };
+            let handle = std::thread::Builder::new()
+                .name("rhythm-record".into())
+                .spawn(move || crate::record::record(&channels, sinks, rx, mono, wall))
+                .map_err(|e| DaemonError::Thread(format!("cannot start the recorder: {e}")))?;
+            recorder = Some((options.record.clone(), handle));
+            Some(tx)
+        } else {
+            None
         };
         let shell = LoopShell::new(ShellParts {
             controller,
@@ -393,8 +424,10 @@ impl Daemon {
                     let ticks = handle
                         .join()
                         .map_err(|_| DaemonError::Thread("the recorder panicked".into()))??;
-                    tracing::info!(path = %path.display(), ticks, "recording written");
-                    summary.recorded = Some((path, ticks));
+                    if let Some(path) = path {
+                        tracing::info!(path = %path.display(), ticks, "recording written");
+                        summary.recorded = Some((path, ticks));
+                    }
                 }
                 served?;
                 Ok(summary)

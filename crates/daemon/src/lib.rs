@@ -77,12 +77,14 @@
 //! * Any units work: a DOF without a configured `[min, max]` is normalised by the range learned
 //!   from its demonstration ([`range`]), which changes smoothly and is frozen outside learning.
 
+pub mod channels;
 pub mod client;
 pub mod config;
 pub mod control;
 pub mod controller;
 pub mod daemon;
 pub mod input;
+pub mod live;
 pub mod mapping;
 pub mod modulation;
 pub mod range;

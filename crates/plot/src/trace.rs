@@ -11,8 +11,10 @@
 //!   `/rhythm/learner` gives `mode`, `omega`, `phase`, `locked` per clock and `y`, `measured` per
 //!   DOF, `/rhythm/input` gives `demo` per DOF and its `presence` (a demonstration only while
 //!   the mode is `learn`: the daemon reads none otherwise). The tick is the message's
-//!   sequence number, its time the log time. DOF are named `dof0`, `dof1` ... (a recording does
-//!   not carry names); DOF d runs on clock d when there is one clock per DOF, else on clock 0.
+//!   sequence number, its time the log time. DOF carry the names of the learner message's `dof`
+//!   (`daemon.input.dofs`), or `dof0`, `dof1` ... in a recording without them; DOF d runs on
+//!   clock d when there is one clock per DOF, else on clock 0. Chunks may be uncompressed, zstd
+//!   or lz4.
 //!
 //! A file is told apart by its first bytes (MCAP's magic), not by its name.
 
@@ -349,9 +351,17 @@ impl Trace {
             }
         }
         let any = |v: &Vec<f64>| v.iter().any(|x| x.is_finite());
+        let names: Vec<String> = learner0["dof"]
+            .as_array()
+            .map(|a| {
+                a.iter()
+                    .filter_map(|n| n.as_str().map(str::to_owned))
+                    .collect()
+            })
+            .unwrap_or_default();
         let dofs = (0..n_dof)
             .map(|d| DofTrace {
-                name: format!("dof{d}"),
+                name: names.get(d).cloned().unwrap_or_else(|| format!("dof{d}")),
                 clock: if n_clocks == n_dof { d } else { 0 },
                 y: std::mem::take(&mut y[d]),
                 demo: any(&demo[d]).then(|| std::mem::take(&mut demo[d])),

@@ -161,10 +161,11 @@ fn a_replay_trace_has_no_error_panel() {
 
 /// Writes a recording with the daemon's topics and message layout (one message per tick on
 /// each topic, the tick as the sequence number), learning as it goes; replay from tick 600.
-fn record(path: &Path) {
+/// With `names`, the learner messages name the DOF as the daemon's do.
+fn record(path: &Path, compression: Option<mcap::Compression>, names: bool) {
     let file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
     let mut writer = mcap::WriteOptions::new()
-        .compression(None)
+        .compression(compression)
         .profile("")
         .create(file)
         .unwrap();
@@ -193,12 +194,15 @@ fn record(path: &Path) {
         // the mode says that nothing was learned from it.
         let presence = if k < 300 { "interpolated" } else { "held" };
         let input = serde_json::json!({"demo": demo, "presence": presence, "age_ms": 1.0});
-        let state = serde_json::json!({
+        let mut state = serde_json::json!({
             "mode": if replay { "replay" } else { "learn" },
             "omega": [learner.omega(0), learner.omega(1)], "phase": [learner.phase(0), learner.phase(1)],
             "locked": [learner.locked(0), learner.locked(1)],
             "y": [learner.y(0), learner.y(1)], "ydot": [0.0, 0.0], "measured": [null, null],
         });
+        if names {
+            state["dof"] = serde_json::json!(["wrist_x", "wrist_y"]);
+        }
         let time = 1_700_000_000_000_000_000 + u64::from(k) * 10_000_000;
         for (topic, message) in [
             ("/rhythm/input", input),
@@ -223,9 +227,10 @@ fn record(path: &Path) {
 fn a_recording_reads_with_its_modes_and_gaps_and_draws() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("run.mcap");
-    record(&path);
+    record(&path, None, false);
     let trace = Trace::read(&path).unwrap();
     assert_eq!(trace.kind, TraceKind::Recording);
+    assert_eq!(trace.dofs[1].name, "dof1", "unnamed DOF are numbered");
     assert_eq!(
         (trace.dofs.len(), trace.clocks.len(), trace.t.len()),
         (2, 2, 900)
@@ -245,6 +250,33 @@ fn a_recording_reads_with_its_modes_and_gaps_and_draws() {
     assert!(figure.panels[0].bands.iter().any(|b| b.label == "replay"));
     let svg = String::from_utf8(render(&figure, Format::Svg).unwrap()).unwrap();
     check_svg(&svg, &figure);
+}
+
+#[test]
+fn compressed_recordings_read_the_same_and_label_panels_with_the_dof_names() {
+    let dir = tempfile::tempdir().unwrap();
+    let plain = dir.path().join("plain.mcap");
+    record(&plain, None, true);
+    let reference = Trace::read(&plain).unwrap();
+    for compression in [mcap::Compression::Zstd, mcap::Compression::Lz4] {
+        let path = dir.path().join(format!("{compression:?}.mcap"));
+        record(&path, Some(compression), true);
+        assert!(std::fs::metadata(&path).unwrap().len() < std::fs::metadata(&plain).unwrap().len());
+        let trace = Trace::read(&path).unwrap();
+        assert_eq!(trace.t, reference.t);
+        assert_eq!(trace.dofs[0].y, reference.dofs[0].y);
+        let names: Vec<&str> = trace.dofs.iter().map(|d| d.name.as_str()).collect();
+        assert_eq!(names, ["wrist_x", "wrist_y"]);
+        let figure = overview::figure(&trace, &Options::default());
+        assert!(
+            figure
+                .panels
+                .iter()
+                .any(|p| p.title.starts_with("wrist_y:")),
+            "{:?}",
+            figure.panels.iter().map(|p| &p.title).collect::<Vec<_>>()
+        );
+    }
 }
 
 #[test]

@@ -13,6 +13,8 @@
 //!   simulated servo sees.
 //! * [`limits`]: limit checks and clamps, and the [`TargetShaper`] that owns the invariant "no
 //!   target beyond a joint's position, velocity or acceleration limit".
+//! * [`urdf`]: the URDF of both arms generated from the model, and each URDF joint's transform
+//!   at a configuration (what Foxglove's 3D panel draws the arm from).
 //!
 //! # Conventions
 //!
@@ -75,6 +77,7 @@ pub mod ik;
 pub mod kinematics;
 pub mod limits;
 pub mod model;
+pub mod urdf;
 
 pub use ik::{IkError, IkOptions, IkSolution};
 pub use kinematics::{ArmModel, ArmPoints, WorkspacePlane};

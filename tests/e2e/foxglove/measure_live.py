@@ -1,6 +1,6 @@
 """Measures what the recorder and the live Foxglove server cost in a run of `rhythm demo`: the
-CPU time of the threads `rhythm-record` and `rhythm-foxglove` (from /proc, at the last sample
-before the demo ends) per tick, with CLIENTS live clients (live_client.py) reading everything.
+CPU time of the threads `rhythm-record` and `rhythm-foxglove` (from /proc, the largest of the
+samples every 0.2 s while the demo runs) per tick, with CLIENTS live clients (live_client.py) reading everything.
 Usage: python measure_live.py RHYTHM_BIN OUT_DIR CLIENTS [DEMO_ARGS...]
 """
 
@@ -8,6 +8,7 @@ import os
 import re
 import subprocess
 import sys
+import threading
 import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -32,7 +33,7 @@ def thread_cpu(pid):
 def main():
     rhythm, out_dir, clients = sys.argv[1], sys.argv[2], int(sys.argv[3])
     args = [rhythm, "demo", "--out", out_dir, "--foxglove", "127.0.0.1:0", *sys.argv[4:]]
-    demo = subprocess.Popen(args, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
+    demo = subprocess.Popen(args, stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
     url = None
     for line in demo.stderr:
         if "ws://" in line:
@@ -43,20 +44,24 @@ def main():
                for _ in range(clients)]
     last = {}
     rest = []
-    import threading
     t = threading.Thread(target=lambda: rest.extend(demo.stderr), daemon=True)
     t.start()
+    printed = []
+    t2 = threading.Thread(target=lambda: printed.extend(demo.stdout), daemon=True)
+    t2.start()
     while demo.poll() is None:
         try:
-            last = thread_cpu(demo.pid)
+            for name, cpu in thread_cpu(demo.pid).items():
+                last[name] = max(cpu, last.get(name, 0.0))
         except OSError:
             pass
         time.sleep(0.2)
     t.join()
+    t2.join()
     for r in readers:
         r.kill()
     ticks = None
-    for line in rest:
+    for line in printed + rest:
         m = re.search(r"\((\d+) ticks", line)
         if m:
             ticks = int(m.group(1))

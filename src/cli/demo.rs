@@ -59,6 +59,10 @@ pub struct DemoArgs {
     /// alternating on a vertical beat → both arms).
     #[arg(long, value_enum, default_value_t = super::scenario::Scenario::Figure8)]
     pub scenario: super::scenario::Scenario,
+    /// Serve the demo live to Foxglove on this address (the Foxglove WebSocket protocol, the
+    /// recording's channels), e.g. 127.0.0.1:8765.
+    #[arg(long, value_name = "HOST:PORT")]
+    pub foxglove: Option<String>,
     #[command(flatten)]
     pub config: ConfigArgs,
 }
@@ -356,6 +360,9 @@ pub fn run(args: DemoArgs) -> Result<()> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("{}: cannot create", args.out.display()))?;
     let recording = args.out.join("demo.mcap");
+    if let Some(address) = &args.foxglove {
+        config.daemon.foxglove.address = address.clone();
+    }
     let Started {
         mut rig,
         addrs,
@@ -364,6 +371,9 @@ pub fn run(args: DemoArgs) -> Result<()> {
         model,
         ..
     } = start(&mut config, store, Some(recording.clone()), false)?;
+    if let Some(foxglove) = addrs.foxglove {
+        eprintln!("Foxglove: open a connection to ws://{foxglove}");
+    }
     let control = Control {
         to: addrs.control,
         key,

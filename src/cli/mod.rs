@@ -12,6 +12,7 @@ pub mod repro;
 pub mod scenario;
 pub mod sim;
 pub mod soak;
+pub mod urdf;
 pub mod web;
 
 use crate::config::{self, Config};
@@ -54,6 +55,8 @@ pub enum Command {
     /// The simulated arm, the daemon and a web page: draw the demonstration in a browser with a
     /// mouse or a finger, watch the arm learn it, and command it from the page.
     Web(web::WebArgs),
+    /// Write the URDF of the HOAP-2 arms generated from the robot model (config/hoap2.toml).
+    Urdf(urdf::UrdfArgs),
 }
 
 impl Command {
@@ -72,6 +75,7 @@ impl Command {
             Command::Demo(a) => demo::run(a),
             Command::Soak(a) => soak::run(a),
             Command::Web(a) => web::run(a),
+            Command::Urdf(a) => urdf::run(a),
         }
     }
 }

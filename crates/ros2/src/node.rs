@@ -329,7 +329,7 @@ pub fn start(settings: Settings, tap: Tap) -> Result<RunningNode, Ros2Error> {
     })
 }
 
-fn joint_state(stamp: Time, names: &[String], q: &[f64], qd: &[f64]) -> JointState {
+fn joint_state(stamp: Time, names: &[String], q: &[f64], qd: &[f64], effort: &[f64]) -> JointState {
     JointState {
         header: Header {
             stamp,
@@ -338,7 +338,7 @@ fn joint_state(stamp: Time, names: &[String], q: &[f64], qd: &[f64]) -> JointSta
         name: names.to_vec(),
         position: q.to_vec(),
         velocity: qd.to_vec(),
-        effort: Vec::new(),
+        effort: effort.to_vec(),
     }
 }
 
@@ -380,15 +380,15 @@ pub fn clocks(record: &TickRecord) -> Float64MultiArray {
 fn publish(p: &Publishers, record: &TickRecord, stamp: Time, names: &[String]) -> u64 {
     let mut errors = 0;
     let mut count = |ok: bool| errors += u64::from(!ok);
-    if let Some((q, qd)) = &record.joint_state {
+    if let Some((q, qd, effort)) = &record.joint_state {
         count(
             p.joint_states
-                .publish(joint_state(stamp, names, q, qd))
+                .publish(joint_state(stamp, names, q, qd, effort))
                 .is_ok(),
         );
     }
     if let Some(targets) = &record.targets {
-        let msg = joint_state(stamp, names, targets, &record.target_velocities);
+        let msg = joint_state(stamp, names, targets, &record.target_velocities, &[]);
         count(p.joint_targets.publish(msg).is_ok());
     }
     count(p.clocks.publish(clocks(record)).is_ok());

@@ -69,7 +69,7 @@ fn record(seq: u64) -> TickRecord {
     r.omega[0] = 6.25;
     r.phase[0] = 0.5;
     let q = std::array::from_fn(|i| 0.01 * i as f64 + 1e-6 * seq as f64);
-    r.joint_state = Some((q, [0.5; 8]));
+    r.joint_state = Some((q, [0.5; 8], [0.0; 8]));
     r.targets = Some([0.25; 8]);
     r.target_velocities = [-0.125; 8];
     r

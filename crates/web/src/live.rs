@@ -54,7 +54,7 @@ pub fn view(record: &TickRecord, model: &RobotModel) -> Value {
     });
     let measured = record
         .joint_state
-        .and_then(|(q, _)| right_arm(&q))
+        .and_then(|(q, _, _)| right_arm(&q))
         .map(|q| {
             let p = arm.points(&q);
             json!([point(p.shoulder), point(p.elbow), point(p.hand)])
@@ -130,7 +130,11 @@ mod tests {
             measured: [0.0; rhythm_daemon::config::MAX_DOF],
             targets: Some(joints),
             target_velocities: [0.0; rhythm_robot::JOINT_COUNT],
-            joint_state: Some((joints, [0.0; rhythm_robot::JOINT_COUNT])),
+            joint_state: Some((
+                joints,
+                [0.0; rhythm_robot::JOINT_COUNT],
+                [0.0; rhythm_robot::JOINT_COUNT],
+            )),
             link: rhythm_daemon::controller::LinkState::Up,
             learner_steps: 1,
             missed: 0,

@@ -309,7 +309,8 @@ fn learn_then_replay_through_the_simulated_arm_with_hot_switches() {
         .iter()
         .filter_map(|t| Some((t.time_ns, t.targets.as_ref()?)))
         .collect();
-    assert!(targets.len() > 1000, "{} targets", targets.len());
+    // Learning locks within a few seconds, so the run is about 9 s of targets.
+    assert!(targets.len() > 500, "{} targets", targets.len());
     for pair in targets.windows(2) {
         let ((t0, q0), (t1, q1)) = (pair[0], pair[1]);
         let dt = (t1.saturating_sub(t0) as f64 * 1e-9).max(0.01);

@@ -392,7 +392,7 @@ mod mode_words {
             assert_eq!(Mode::from_code(mode.code()), Some(mode));
         }
         let words: Vec<String> = Mode::ALL.iter().map(ToString::to_string).collect();
-        assert_eq!(words, ["learn", "replay", "hold"]);
+        assert_eq!(words, ["learn", "replay", "hold", "teach"]);
         for bad in ["", "Learn", "play", "hold "] {
             let e = bad.parse::<Mode>().unwrap_err();
             assert_eq!(e, UnknownMode(bad.to_owned()));

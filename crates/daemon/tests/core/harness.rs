@@ -160,9 +160,13 @@ impl Bench {
 }
 
 /// Asserts the output invariant over a trace: within the position limits, no step beyond
-/// `v_max·dt`, no change of the commanded velocity beyond `a_max·dt`.
+/// `v_max·dt`, no change of the commanded velocity beyond `a_max·dt`. After a gap in the targets
+/// long enough for the joint server to brake, the targets restart from the measured state, and
+/// the bench's robot measures zero velocity: the first velocity after such a gap is held to
+/// `a_max·dt` from rest.
 pub fn assert_smooth(model: &RobotModel, trace: &Trace) {
     let dt = 0.01;
+    let braking_gap = Settings::new(&config(), dt).robot_hold_ns - 5 * MS;
     for (t, targets) in &trace.targets {
         assert!(
             model.within_limits(&targets.positions),
@@ -170,8 +174,13 @@ pub fn assert_smooth(model: &RobotModel, trace: &Trace) {
         );
     }
     for pair in trace.targets.windows(2) {
-        let ((_, a), (t, b)) = (&pair[0], &pair[1]);
-        let (va, vb) = (a.velocities.unwrap(), b.velocities.unwrap());
+        let ((ta, a), (t, b)) = (&pair[0], &pair[1]);
+        let vb = b.velocities.unwrap();
+        let va = if t - ta > braking_gap {
+            [0.0; JOINT_COUNT]
+        } else {
+            a.velocities.unwrap()
+        };
         for (i, joint) in model.joints().iter().enumerate() {
             let l = &joint.limits;
             let step = (b.positions[i] - a.positions[i]).abs();

@@ -1,8 +1,8 @@
 //! `rhythm web` in a real browser: headless Chromium, driven over the DevTools protocol, draws a
 //! hand-like figure-8 on the page's drawing area with mouse events, and the daemon's status
 //! (over `GET /status`) must show that it locked and learned; the page's #replay button and Ω
-//! slider must reach the daemon. The screenshot is kept in the test's output directory and in
-//! docs/figures/web.png. Needs Chromium: `RHYTHM_CHROMIUM=/usr/bin/chromium` (`.ci/run` installs
+//! slider must reach the daemon. The screenshot is kept in the test's output directory, and in
+//! docs/figures/web.png when `RHYTHM_UPDATE_FIGURES` is set. Needs Chromium: `RHYTHM_CHROMIUM=/usr/bin/chromium` (`.ci/run` installs
 //! Debian's `chromium` and sets it).
 
 use std::io::{BufRead as _, BufReader, ErrorKind, Read as _, Write as _};
@@ -398,10 +398,12 @@ fn a_figure8_drawn_in_chromium_is_learned_replayed_and_modulated() {
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("web");
     keep(&out.join("web.png"), &png);
-    keep(
-        &Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/figures/web.png"),
-        &png,
-    );
+    if std::env::var_os("RHYTHM_UPDATE_FIGURES").is_some() {
+        keep(
+            &Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/figures/web.png"),
+            &png,
+        );
+    }
     eprintln!("web e2e: screenshot {}", out.join("web.png").display());
     drop(web);
 }

@@ -86,12 +86,8 @@ pub struct PeriodSupervisor {
     sums: [f64; 2],
     head: usize,
     tick: usize,
-    /// Decimated samples, stored twice over so that any window is contiguous.
-    x: Box<[f64]>,
-    x_head: usize,
-    x_count: usize,
-    /// d(τ) for τ = 1..=lags (index τ − 1).
-    d: Box<[f64]>,
+    /// d(τ) of the decimated samples.
+    differences: Differences,
     /// Exponentially weighted sums of x and x² and their weight, for the variance.
     sum_x: f64,
     sum_x2: f64,
@@ -132,10 +128,7 @@ impl PeriodSupervisor {
             sums: [0.0; 2],
             head: 0,
             tick: 0,
-            x: vec![0.0; 2 * (lags + 1)].into(),
-            x_head: 0,
-            x_count: 0,
-            d: vec![0.0; lags].into(),
+            differences: Differences::new(lags),
             sum_x: 0.0,
             sum_x2: 0.0,
             weight: 0.0,
@@ -184,8 +177,7 @@ impl PeriodSupervisor {
         self.box2.fill(0.0);
         self.sums = [0.0; 2];
         self.tick = 0;
-        self.x_count = 0;
-        self.d.fill(0.0);
+        self.differences.reset();
         (self.sum_x, self.sum_x2, self.weight) = (0.0, 0.0, 0.0);
         self.estimate = PeriodEstimate {
             period: None,
@@ -224,29 +216,14 @@ impl PeriodSupervisor {
     }
 
     fn add_decimated(&mut self, x: f64) -> bool {
-        let cap = self.d.len() + 1;
-        self.x[self.x_head] = x;
-        self.x[self.x_head + cap] = x;
-        // x[x_head] is now the newest; x[x_head + cap − τ] is τ samples older.
-        let newest = self.x_head + cap;
-        let filled = self.x_count.min(self.d.len());
-        let history = &self.x[newest - filled..newest];
-        for (d, old) in self.d[..filled].iter_mut().zip(history.iter().rev()) {
-            let diff = x - old;
-            *d = self.rho * *d + diff * diff;
-        }
+        self.differences.push(x, self.rho);
         self.sum_x = self.rho * self.sum_x + x;
         self.sum_x2 = self.rho * self.sum_x2 + x * x;
         self.weight = self.rho * self.weight + 1.0;
-        self.x_head += 1;
-        if self.x_head == cap {
-            self.x_head = 0;
-        }
-        self.x_count += 1;
         self.since_evaluation += 1;
         // Evaluate once there are two of the shortest periods; lags beyond half the history are
         // not looked at until there is data for them.
-        if self.since_evaluation >= self.evaluate_every && self.x_count >= 4 * self.min_lag {
+        if self.since_evaluation >= self.evaluate_every && self.differences.count() >= 4 * self.min_lag {
             self.since_evaluation = 0;
             self.evaluate();
             return true;
@@ -315,12 +292,15 @@ impl PeriodSupervisor {
         // Lags up to two thirds of the history: each lag's sum is divided by the weight of the
         // terms it has summed, (1 − ρ^m)/(1 − ρ) after m terms, so that a long lag with fewer terms
         // so far is compared fairly.
-        let lags = self.d.len().min(2 * self.x_count / 3);
+        let lags = self.differences.lags().min(2 * self.differences.count() / 3);
         let mut cumulative = 0.0;
         // ρ^m for lag 1, then one factor 1/ρ fewer per lag (m falls by one).
-        let mut rho_m = crate::fastmath::exp(self.x_count.saturating_sub(1) as f64 * self.rho.ln());
+        let mut rho_m = crate::fastmath::exp(
+            self.differences.count().saturating_sub(1) as f64 * self.rho.ln(),
+        );
         let inv_rho = 1.0 / self.rho;
-        for (tau, (&d, dn)) in self.d[..lags].iter().zip(self.dn.iter_mut()).enumerate() {
+        let differences = &self.differences.d()[..lags];
+        for (tau, (&d, dn)) in differences.iter().zip(self.dn.iter_mut()).enumerate() {
             let w = (1.0 - rho_m) / (1.0 - self.rho);
             rho_m = (rho_m * inv_rho).min(1.0);
             let d = if w > 0.0 { d / w } else { 0.0 };
@@ -377,6 +357,67 @@ impl PeriodSupervisor {
     }
 }
 
+/// The difference function d(τ) = Σ_j ρ^{n−j} (x_j − x_{j−τ})² of a sample stream for the lags
+/// τ = 1..=L, kept up to date with L multiply-adds a sample.
+#[derive(Debug, Clone)]
+struct Differences {
+    /// The last L + 1 samples, newest first from `head`, stored twice over (at i and i + L + 1)
+    /// so that they are one slice: x[head + τ] is τ samples older than x[head].
+    x: Box<[f64]>,
+    head: usize,
+    count: usize,
+    /// d(τ) at index τ − 1.
+    d: Box<[f64]>,
+}
+
+impl Differences {
+    fn new(lags: usize) -> Self {
+        Self {
+            x: vec![0.0; 2 * (lags + 1)].into(),
+            head: 0,
+            count: 0,
+            d: vec![0.0; lags].into(),
+        }
+    }
+
+    /// Adds sample `x` with forgetting factor ρ: d(τ) ← ρ d(τ) + (x − x_{−τ})².
+    #[inline]
+    fn push(&mut self, x: f64, rho: f64) {
+        let cap = self.d.len() + 1;
+        self.head = self.head.checked_sub(1).unwrap_or(cap - 1);
+        self.x[self.head] = x;
+        self.x[self.head + cap] = x;
+        let filled = self.count.min(self.d.len());
+        let older = &self.x[self.head + 1..self.head + 1 + filled];
+        for (d, old) in self.d[..filled].iter_mut().zip(older) {
+            let diff = x - old;
+            *d = rho * *d + diff * diff;
+        }
+        self.count += 1;
+    }
+
+    /// Forgets every sample.
+    fn reset(&mut self) {
+        self.count = 0;
+        self.d.fill(0.0);
+    }
+
+    /// d(τ) at index τ − 1 (0 at lags longer than the samples so far).
+    fn d(&self) -> &[f64] {
+        &self.d
+    }
+
+    /// L.
+    fn lags(&self) -> usize {
+        self.d.len()
+    }
+
+    /// Samples pushed since the last reset.
+    fn count(&self) -> usize {
+        self.count
+    }
+}
+
 /// Whether the input repeats faster than the range a [`PeriodSupervisor`] looks in: the same
 /// normalised difference d' at the tick's own rate, for the lags shorter than the shortest period
 /// looked for. The supervisor decimates its input, so a period shorter than its range aliases onto
@@ -384,12 +425,8 @@ impl PeriodSupervisor {
 /// 4 Hz): this is what tells them apart.
 #[derive(Debug, Clone)]
 pub struct ShortPeriods {
-    /// The last lags + 1 samples, stored twice over; the next goes to `head` (and `head + n`).
-    x: Box<[f64]>,
-    head: usize,
-    count: usize,
-    /// d(τ) for τ = 1..=lags (index τ − 1), exponentially forgotten.
-    d: Box<[f64]>,
+    /// d(τ) of the samples.
+    differences: Differences,
     rho: f64,
     /// Dips are looked for at lags up to this (below the shortest period of the range).
     longest: usize,
@@ -404,10 +441,7 @@ impl ShortPeriods {
         let longest = ((0.9 * min_period / dt).floor() as usize).max(2);
         let lags = longest + 1;
         Self {
-            x: vec![0.0; 2 * (lags + 1)].into(),
-            head: 0,
-            count: 0,
-            d: vec![0.0; lags].into(),
+            differences: Differences::new(lags),
             rho: (-dt / window).exp(),
             longest,
             threshold,
@@ -418,41 +452,25 @@ impl ShortPeriods {
     /// Adds one sample.
     #[inline]
     pub fn push(&mut self, u: f64) {
-        // `x` holds the last n samples twice over (at i and i + n), so the newest n are
-        // contiguous before index head + n, newest last: no wrapping in the loop.
-        let n = self.x.len() / 2;
-        let filled = self.count.min(self.d.len());
-        let newest = self.head + n;
-        let history = &self.x[newest - filled..newest];
-        for (d, old) in self.d[..filled].iter_mut().zip(history.iter().rev()) {
-            let diff = u - old;
-            *d = self.rho * *d + diff * diff;
-        }
-        self.x[self.head] = u;
-        self.x[self.head + n] = u;
-        self.head += 1;
-        if self.head == n {
-            self.head = 0;
-        }
-        self.count += 1;
+        self.differences.push(u, self.rho);
     }
 
     /// Forgets everything.
     pub fn reset(&mut self) {
-        self.count = 0;
-        self.d.fill(0.0);
+        self.differences.reset();
     }
 
     /// The frequency the input repeats at, Hz, when that is above the range: the first dip of d'
     /// below the threshold among the short lags, refined by a parabola.
     pub fn above_range(&self) -> Option<f64> {
-        if self.count < 4 * self.d.len() {
+        if self.differences.count() < 4 * self.differences.lags() {
             return None;
         }
         let mut dn = [0.0; 64];
-        let lags = self.d.len().min(dn.len());
+        let lags = self.differences.lags().min(dn.len());
         let mut cumulative = 0.0;
-        for (tau, (&d, out)) in self.d[..lags].iter().zip(dn.iter_mut()).enumerate() {
+        let differences = &self.differences.d()[..lags];
+        for (tau, (&d, out)) in differences.iter().zip(dn.iter_mut()).enumerate() {
             cumulative += d;
             *out = if cumulative > 0.0 {
                 d * (tau + 1) as f64 / cumulative

@@ -1,11 +1,16 @@
 //! `rhythm daemon --ros2` with `rhythm sim` on one machine, every DDS packet on loopback: a ROS 2
 //! participant sees the robot's joints on /joint_states and teaches the daemon a figure-8 on
 //! /rhythm/demonstration — a RustDDS participant in this process (always), and Cyclone DDS, an
-//! independent implementation, through its Python binding (`RHYTHM_PYTHON`, from `.ci/run`).
+//! independent implementation, through its Python binding (`RHYTHM_PYTHON`, from `.ci/run`). The
+//! daemon takes control over ROS 2 (`daemon.ros2.control`): the RustDDS participant switches it
+//! to replay and modulates Ω.
 
 use crate::live::{Addrs, Proc, count, logged_line, spawn, start_daemon, wait_for, write_config};
 use crate::support::field;
-use rhythm_ros2::msg::{Float64MultiArray, JointState, float64_multi_array_type, joint_state_type};
+use rhythm_ros2::msg::{
+    Float64MultiArray, JointState, StringMsg, float64_multi_array_type, joint_state_type,
+    string_type,
+};
 use rhythm_ros2::node::{context, topic, topic_name};
 use ros2_client::{NodeName, NodeOptions, QosProfile};
 use serde_json::Value;
@@ -35,7 +40,8 @@ fn start(dir: &Path, domain: u16, launcher: &[&str]) -> (Addrs, [Proc; 2]) {
         let line = logged_line(dir, "sim.log", &mut sim, "joint server running")
             .expect("the simulated arm runs on port 0");
         let robot = field(&line, "listen");
-        let extra = format!("[daemon.ros2]\ndomain_id = {domain}\nloopback_only = true\n");
+        let extra =
+            format!("[daemon.ros2]\ndomain_id = {domain}\nloopback_only = true\ncontrol = true\n");
         write_config(dir, &joint_state, &robot, &extra);
         let daemon = if launcher.is_empty() {
             start_daemon(dir, &["--ros2"])
@@ -200,6 +206,64 @@ fn a_ros2_participant_on_loopback_sees_the_joints_and_teaches_a_figure8() {
         (omega / std::f64::consts::TAU - 1.0).abs() < 0.1,
         "{learned}"
     );
+
+    // Control over ROS 2: replay, then Ω × 1.5 with r and g left as they are (NaN).
+    let topic_of = |name, ty| {
+        node.create_topic(&topic_name("/", name).unwrap(), ty, &qos)
+            .unwrap()
+    };
+    let t_mode = topic_of(topic::SET_MODE, string_type());
+    let t_modulation = topic_of(topic::SET_MODULATION, float64_multi_array_type());
+    let set_mode = node.create_publisher::<StringMsg>(&t_mode, None).unwrap();
+    let set_modulation = node
+        .create_publisher::<Float64MultiArray>(&t_modulation, None)
+        .unwrap();
+    // Until discovery has matched the new publishers, a message may be lost: repeat it.
+    let until = |what: &str, publish: &dyn Fn(), done: &dyn Fn(&Value) -> bool| -> Value {
+        let start = Instant::now();
+        loop {
+            publish();
+            std::thread::sleep(Duration::from_millis(200));
+            if let Some(s) = crate::live::status(d, addrs.control)
+                && done(&s)
+            {
+                return s;
+            }
+            assert!(
+                start.elapsed() < Duration::from_secs(20),
+                "{what} not applied within 20 s; last status {:?}",
+                crate::live::status(d, addrs.control)
+            );
+        }
+    };
+    until(
+        "replay",
+        &|| {
+            let word = StringMsg {
+                data: "replay".to_owned(),
+            };
+            set_mode.publish(word).unwrap();
+        },
+        &|s| s["mode"] == "replay",
+    );
+    let faster = 1.5 * omega;
+    let modulated = until(
+        "Ω × 1.5",
+        &|| {
+            let m = Float64MultiArray {
+                data: vec![faster, f64::NAN, f64::NAN],
+                ..Float64MultiArray::default()
+            };
+            set_modulation.publish(m).unwrap();
+        },
+        // The status rounds Ω to 4 decimals.
+        &|s| {
+            s["omega"][0]
+                .as_f64()
+                .is_some_and(|w| (w - faster).abs() < 1e-4)
+        },
+    );
+    assert!(count(&modulated, &["ros2", "commands"]) >= 2, "{modulated}");
 }
 
 /// The python of the environment `.ci/run` makes with `cyclonedds` in it.

@@ -471,7 +471,8 @@ pub struct Ros2Config {
     pub depth: usize,
     /// Tick records and demonstration samples queued between the loop and the node.
     pub queue: usize,
-    /// Take mode switches from `rhythm/set_mode` (`std_msgs/msg/String`). A ROS 2 graph has no
+    /// Take mode switches from `rhythm/set_mode` (`std_msgs/msg/String`) and modulations from
+    /// `rhythm/set_modulation` (`std_msgs/msg/Float64MultiArray`). A ROS 2 graph has no
     /// authentication without SROS2: anyone on it could then switch the arm's mode.
     pub control: bool,
 }

@@ -18,7 +18,7 @@ use crate::controller::{Controller, Outcome, TickRecord};
 use crate::schedule::{Schedule, Wake};
 use crate::snapshot::Snapshot;
 use crate::status::{LoopReport, LoopStats, PortCounters};
-use crate::tap::LoopTap;
+use crate::tap::{Command, LoopTap};
 use rhythm_rt::{net, time};
 
 /// Why a snapshot of the learner is taken.
@@ -348,14 +348,17 @@ impl LoopShell {
             self.controller
                 .on_input(arrived.arrival_ns.min(now), &arrived.sample);
         }
-        // One mode switch a tick at most, as `rhythm ctl mode` applies it.
-        if let Some(mode) = self.tap.as_mut().and_then(LoopTap::take_mode) {
-            let outcome = self.controller.set_mode(mode);
+        // One command a tick at most, as `rhythm ctl mode` and `rhythm ctl set` apply them.
+        if let Some(command) = self.tap.as_mut().and_then(LoopTap::take_command) {
+            let outcome = match command {
+                Command::Mode(mode) => self.controller.set_mode(mode),
+                Command::Modulate(m) => self.controller.modulate(&m),
+            };
             if outcome.checkpoint {
                 self.snapshot(None, Purpose::Checkpoint);
             }
             if let Some(tap) = &mut self.tap {
-                tap.count_mode(outcome.code == rhythm_wire::ReplyCode::Ok);
+                tap.count_command(outcome.code == rhythm_wire::ReplyCode::Ok);
             }
         }
     }

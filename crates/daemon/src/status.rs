@@ -314,7 +314,7 @@ impl LoopReport {
             object.insert(
                 "ros2".to_owned(),
                 json!({"ticks": t.sent, "dropped": t.dropped, "samples": t.samples,
-                       "modes": [t.modes, t.modes_refused]}),
+                       "commands": t.commands, "commands_refused": t.commands_refused}),
             );
         }
         fit(value)

@@ -4,12 +4,12 @@
 //! The loop offers each tick's [`TickRecord`] with `try_send`, as it does to the recorder, and
 //! counts the ones a full queue refuses; it takes at most `max_datagrams_per_tick` samples a tick
 //! with `try_recv` and hands each to the controller exactly as a decoded `InputSample` datagram,
-//! with the arrival time the bridge stamped on reception; and at most one mode switch a tick,
-//! applied as `rhythm ctl mode` applies it. A stalled or absent bridge costs the loop one failed
-//! `try_send` a tick.
+//! with the arrival time the bridge stamped on reception; and at most one [`Command`] a tick, a
+//! mode switch or a modulation, applied as `rhythm ctl mode` and `rhythm ctl set` apply them. A
+//! stalled or absent bridge costs the loop one failed `try_send` a tick.
 
 use crossbeam_channel::{Receiver, Sender, TrySendError};
-use rhythm_wire::{InputSample, Mode};
+use rhythm_wire::{InputSample, Mode, Modulation};
 
 use crate::controller::TickRecord;
 
@@ -22,6 +22,15 @@ pub struct Arrived {
     pub sample: InputSample,
 }
 
+/// What a bridge that takes control may ask of the loop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Command {
+    /// Switch the mode, as `rhythm ctl mode`.
+    Mode(Mode),
+    /// Modulate the replay, as `rhythm ctl set`.
+    Modulate(Modulation),
+}
+
 /// The bridge's end: the ticks the loop offers and where to put samples.
 #[derive(Debug)]
 pub struct Tap {
@@ -29,8 +38,8 @@ pub struct Tap {
     pub ticks: Receiver<TickRecord>,
     /// Samples for the learner.
     pub samples: Sender<Arrived>,
-    /// Mode switches (only a bridge that takes control sends them).
-    pub modes: Sender<Mode>,
+    /// Commands (only a bridge that takes control sends them).
+    pub commands: Sender<Command>,
 }
 
 /// The loop's end.
@@ -38,7 +47,7 @@ pub struct Tap {
 pub struct LoopTap {
     ticks: Sender<TickRecord>,
     samples: Receiver<Arrived>,
-    modes: Receiver<Mode>,
+    commands: Receiver<Command>,
     counters: TapCounters,
 }
 
@@ -51,27 +60,28 @@ pub struct TapCounters {
     pub dropped: u64,
     /// Samples taken into the learner's input.
     pub samples: u64,
-    /// Mode switches applied.
-    pub modes: u64,
-    /// Mode switches the controller refused (e.g. replay before anything was learned).
-    pub modes_refused: u64,
+    /// Commands applied.
+    pub commands: u64,
+    /// Commands the controller refused (e.g. replay before anything was learned, a modulation
+    /// outside replay).
+    pub commands_refused: u64,
 }
 
 /// A tap whose tick queue holds `queue` records and sample queue `queue` samples.
 pub fn channel(queue: usize) -> (Tap, LoopTap) {
     let (ticks_tx, ticks_rx) = crossbeam_channel::bounded(queue);
     let (samples_tx, samples_rx) = crossbeam_channel::bounded(queue);
-    let (modes_tx, modes_rx) = crossbeam_channel::bounded(16);
+    let (commands_tx, commands_rx) = crossbeam_channel::bounded(16);
     (
         Tap {
             ticks: ticks_rx,
             samples: samples_tx,
-            modes: modes_tx,
+            commands: commands_tx,
         },
         LoopTap {
             ticks: ticks_tx,
             samples: samples_rx,
-            modes: modes_rx,
+            commands: commands_rx,
             counters: TapCounters::default(),
         },
     )
@@ -95,17 +105,17 @@ impl LoopTap {
         Some(arrived)
     }
 
-    /// The next waiting mode switch, if any; never blocks.
-    pub fn take_mode(&mut self) -> Option<Mode> {
-        self.modes.try_recv().ok()
+    /// The next waiting command, if any; never blocks.
+    pub fn take_command(&mut self) -> Option<Command> {
+        self.commands.try_recv().ok()
     }
 
-    /// Counts a mode switch as applied or refused.
-    pub fn count_mode(&mut self, applied: bool) {
+    /// Counts a command as applied or refused.
+    pub fn count_command(&mut self, applied: bool) {
         if applied {
-            self.counters.modes += 1;
+            self.counters.commands += 1;
         } else {
-            self.counters.modes_refused += 1;
+            self.counters.commands_refused += 1;
         }
     }
 

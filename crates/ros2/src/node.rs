@@ -17,8 +17,9 @@ use std::time::Duration;
 use crossbeam_channel::TrySendError;
 use rhythm_daemon::TickRecord;
 use rhythm_daemon::config::{DofSource, Reliability, Ros2Config};
-use rhythm_daemon::tap::{Arrived, Tap};
+use rhythm_daemon::tap::{Arrived, Command, Tap};
 use rhythm_rt::time as rt;
+use rhythm_wire::Modulation;
 use ros2_client::dds::rustdds::{self, DomainParticipantBuilder};
 use ros2_client::qos::{Durability, History, WhenFull};
 use ros2_client::{Context, Name, NodeName, NodeOptions, Publisher, QosProfile, Subscription};
@@ -42,8 +43,47 @@ pub mod topic {
     /// Demonstration in, `std_msgs/msg/Float64MultiArray`, one value per DOF.
     pub const DEMONSTRATION: &str = "rhythm/demonstration";
     /// Mode switches in (with `daemon.ros2.control`), `std_msgs/msg/String`: `learn`, `replay`,
-    /// `hold`.
+    /// `hold`, `teach`.
     pub const SET_MODE: &str = "rhythm/set_mode";
+    /// Modulations of the replay in (with `daemon.ros2.control`), `std_msgs/msg/Float64MultiArray`:
+    /// `[Ω rad/s, r, g rad]`, NaN for a value left as it is ([`super::modulation`]).
+    pub const SET_MODULATION: &str = "rhythm/set_modulation";
+}
+
+/// Why a modulation array was refused (it changes nothing).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ModulationError {
+    /// Not three values.
+    #[error("{0} values, expected 3: [omega rad/s, r, g rad], NaN for one left as it is")]
+    Length(usize),
+    /// A value is infinite.
+    #[error("value {0} is infinite")]
+    Infinite(usize),
+    /// All three are NaN.
+    #[error("nothing to change: all three values are NaN")]
+    Empty,
+}
+
+/// The modulation of a `rhythm/set_modulation` array `[Ω, r, g]`: Ω in rad/s, r the factor of
+/// the learned amplitude, g the anchor in rad; NaN leaves that value as it is. The loop checks
+/// the values' ranges as it checks `rhythm ctl set`.
+pub fn modulation(data: &[f64]) -> Result<Modulation, ModulationError> {
+    let &[omega, r, g] = data else {
+        return Err(ModulationError::Length(data.len()));
+    };
+    if let Some(i) = data.iter().position(|v| v.is_infinite()) {
+        return Err(ModulationError::Infinite(i));
+    }
+    let given = |v: f64| (!v.is_nan()).then_some(v);
+    let m = Modulation {
+        omega: given(omega),
+        r: given(r),
+        g: given(g),
+    };
+    if m.omega.is_none() && m.r.is_none() && m.g.is_none() {
+        return Err(ModulationError::Empty);
+    }
+    Ok(m)
 }
 
 /// Why the node could not start.
@@ -169,8 +209,12 @@ pub struct Stats {
     pub dropped: u64,
     /// Mode switches passed to the loop.
     pub modes: u64,
-    /// Mode words refused (not `learn`, `replay` or `hold`) or dropped by a full queue.
+    /// Mode words refused (not `learn`, `replay`, `hold` or `teach`) or dropped by a full queue.
     pub modes_refused: u64,
+    /// Modulations passed to the loop.
+    pub modulations: u64,
+    /// Modulation arrays refused ([`ModulationError`]) or dropped by a full queue.
+    pub modulations_refused: u64,
 }
 
 /// A running node.
@@ -193,6 +237,8 @@ impl RunningNode {
             dropped: subscribed.dropped,
             modes: subscribed.modes,
             modes_refused: subscribed.modes_refused,
+            modulations: subscribed.modulations,
+            modulations_refused: subscribed.modulations_refused,
             ..published
         }
     }
@@ -228,8 +274,11 @@ pub fn start(settings: Settings, tap: Tap) -> Result<RunningNode, Ros2Error> {
     let t_clocks = topic(topic::CLOCKS, float64_multi_array_type())?;
     let t_mode = topic(topic::MODE, string_type())?;
     let t_demo = topic(topic::DEMONSTRATION, float64_multi_array_type())?;
-    let t_set_mode = if settings.config.control {
-        Some(topic(topic::SET_MODE, string_type())?)
+    let t_control = if settings.config.control {
+        Some((
+            topic(topic::SET_MODE, string_type())?,
+            topic(topic::SET_MODULATION, float64_multi_array_type())?,
+        ))
     } else {
         None
     };
@@ -250,11 +299,15 @@ pub fn start(settings: Settings, tap: Tap) -> Result<RunningNode, Ros2Error> {
     let demo: Subscription<Float64MultiArray> = node
         .create_subscription(&t_demo, None)
         .map_err(|e| create("the demonstration subscription")(e.to_string()))?;
-    let set_mode: Option<Subscription<StringMsg>> = match &t_set_mode {
-        Some(t) => Some(
-            node.create_subscription(t, None)
+    let control = match &t_control {
+        Some((t_mode, t_modulation)) => Some(Control {
+            set_mode: node
+                .create_subscription(t_mode, None)
                 .map_err(|e| create("the set_mode subscription")(e.to_string()))?,
-        ),
+            set_modulation: node
+                .create_subscription(t_modulation, None)
+                .map_err(|e| create("the set_modulation subscription")(e.to_string()))?,
+        }),
         None => None,
     };
     tracing::info!(
@@ -266,7 +319,7 @@ pub fn start(settings: Settings, tap: Tap) -> Result<RunningNode, Ros2Error> {
     let Tap {
         ticks,
         samples,
-        modes,
+        commands,
     } = tap;
     let joint_names = settings.joint_names.clone();
     let period_ns = settings.period_ns.max(1_000_000);
@@ -320,7 +373,7 @@ pub fn start(settings: Settings, tap: Tap) -> Result<RunningNode, Ros2Error> {
     let dofs = settings.dofs.clone();
     let subscriber = std::thread::Builder::new()
         .name("rhythm-ros2-sub".into())
-        .spawn(move || subscribe(demo, set_mode, &dofs, &samples, &modes, &stop_sub))
+        .spawn(move || subscribe(demo, control, &dofs, &samples, &commands, &stop_sub))
         .map_err(|e| Ros2Error::Thread(e.to_string()))?;
     Ok(RunningNode {
         publisher,
@@ -399,12 +452,21 @@ fn publish(p: &Publishers, record: &TickRecord, stamp: Time, names: &[String]) -
     errors
 }
 
+/// The subscriptions of `daemon.ros2.control`.
+struct Control {
+    set_mode: Subscription<StringMsg>,
+    set_modulation: Subscription<Float64MultiArray>,
+}
+
+/// Why a command did not reach the loop although it was well formed.
+const QUEUE_FULL: &str = "dropped: commands arrive faster than one a tick";
+
 fn subscribe(
     mut demo: Subscription<Float64MultiArray>,
-    mut set_mode: Option<Subscription<StringMsg>>,
+    mut control: Option<Control>,
     dofs: &[DofSource],
     samples: &crossbeam_channel::Sender<Arrived>,
-    modes: &crossbeam_channel::Sender<rhythm_wire::Mode>,
+    commands: &crossbeam_channel::Sender<Command>,
     stop: &AtomicBool,
 ) -> Stats {
     use rustdds::mio1::{Events, Interest, Poll, Token};
@@ -414,8 +476,11 @@ fn subscribe(
     let poll = Poll::new().and_then(|poll| {
         poll.registry()
             .register(&mut demo, Token(0), Interest::READABLE)?;
-        if let Some(s) = &mut set_mode {
-            poll.registry().register(s, Token(1), Interest::READABLE)?;
+        if let Some(c) = &mut control {
+            poll.registry()
+                .register(&mut c.set_mode, Token(1), Interest::READABLE)?;
+            poll.registry()
+                .register(&mut c.set_modulation, Token(2), Interest::READABLE)?;
         }
         Ok(poll)
     });
@@ -427,7 +492,7 @@ fn subscribe(
         }
     };
     let mut events = Events::with_capacity(8);
-    let mut mode_log = rhythm_daemon::control::RateLimit::new(Duration::from_secs(1));
+    let mut control_log = rhythm_daemon::control::RateLimit::new(Duration::from_secs(1));
     while !stop.load(Ordering::Relaxed) {
         if poll
             .poll(&mut events, Some(Duration::from_millis(100)))
@@ -469,27 +534,57 @@ fn subscribe(
                 }
             }
         }
-        while let Some(Ok(Some((msg, _info)))) = set_mode.as_ref().map(Subscription::take) {
+        let Some(c) = &control else {
+            continue;
+        };
+        while let Ok(Some((msg, _info))) = c.set_mode.take() {
             let word = msg.data.trim();
-            let sent = word
-                .parse::<rhythm_wire::Mode>()
+            let parsed = word.parse::<rhythm_wire::Mode>();
+            let sent = parsed
+                .as_ref()
                 .ok()
-                .map(|m| modes.try_send(m).is_ok());
+                .map(|&m| commands.try_send(Command::Mode(m)).is_ok());
             if sent == Some(true) {
                 stats.modes += 1;
             } else {
                 stats.modes_refused += 1;
             }
-            if let Some(held) = mode_log.allow(std::time::Instant::now()) {
-                let what = match sent {
-                    Some(true) => "passed to the loop",
-                    Some(false) => "dropped: switches arrive faster than one a tick",
-                    None => "refused: not learn, replay, hold or teach",
+            if let Some(held) = control_log.allow(std::time::Instant::now()) {
+                let what = match (sent, &parsed) {
+                    (Some(true), _) => "passed to the loop".to_owned(),
+                    (Some(false), _) => QUEUE_FULL.to_owned(),
+                    (None, Err(e)) => format!("refused: {e}"),
+                    (None, Ok(_)) => unreachable!("a parsed mode is sent"),
                 };
                 tracing::info!(
                     "ROS 2: {} `{}` {what} ({held} more held back from the log)",
                     topic::SET_MODE,
                     word.escape_debug()
+                );
+            }
+        }
+        while let Ok(Some((msg, _info))) = c.set_modulation.take() {
+            let parsed = modulation(&msg.data);
+            let sent = parsed
+                .as_ref()
+                .ok()
+                .map(|&m| commands.try_send(Command::Modulate(m)).is_ok());
+            if sent == Some(true) {
+                stats.modulations += 1;
+            } else {
+                stats.modulations_refused += 1;
+            }
+            if let Some(held) = control_log.allow(std::time::Instant::now()) {
+                let what = match (sent, &parsed) {
+                    (Some(true), _) => "passed to the loop".to_owned(),
+                    (Some(false), _) => QUEUE_FULL.to_owned(),
+                    (None, Err(e)) => format!("refused: {e}"),
+                    (None, Ok(_)) => unreachable!("a parsed modulation is sent"),
+                };
+                tracing::info!(
+                    "ROS 2: {} {:?} {what} ({held} more held back from the log)",
+                    topic::SET_MODULATION,
+                    msg.data
                 );
             }
         }
@@ -500,6 +595,29 @@ fn subscribe(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_modulation_array_is_omega_r_g_with_nan_for_unchanged_and_anything_else_is_refused() {
+        assert_eq!(
+            modulation(&[9.0, f64::NAN, -0.1]),
+            Ok(Modulation {
+                omega: Some(9.0),
+                r: None,
+                g: Some(-0.1),
+            })
+        );
+        assert_eq!(
+            modulation(&[f64::NAN, 1.3, f64::NAN]).map(|m| (m.omega, m.r, m.g)),
+            Ok((None, Some(1.3), None))
+        );
+        assert_eq!(modulation(&[9.0, 1.0]), Err(ModulationError::Length(2)));
+        assert_eq!(modulation(&[]), Err(ModulationError::Length(0)));
+        assert_eq!(
+            modulation(&[9.0, f64::INFINITY, 0.0]),
+            Err(ModulationError::Infinite(1))
+        );
+        assert_eq!(modulation(&[f64::NAN; 3]), Err(ModulationError::Empty));
+    }
 
     #[test]
     fn topic_names_sit_under_the_namespace() {

@@ -6,13 +6,14 @@ use std::time::{Duration, Instant};
 
 use rhythm_daemon::TickRecord;
 use rhythm_daemon::config::{DofSource, Ros2Config};
+use rhythm_daemon::tap::Command;
 use rhythm_ros2::msg::{
     Float64MultiArray, JointState, StringMsg, float64_multi_array_type, joint_state_type,
     string_type,
 };
 use rhythm_ros2::node::{context, topic, topic_name};
 use rhythm_ros2::{Settings, start};
-use rhythm_wire::Mode;
+use rhythm_wire::{Mode, Modulation};
 use ros2_client::{NodeName, NodeOptions, QosProfile};
 
 /// A domain of this test binary's own (tests in one binary run at once: each takes its own).
@@ -220,7 +221,7 @@ fn every_tick_the_queue_took_is_published_even_with_nobody_listening() {
 }
 
 #[test]
-fn with_control_a_mode_word_reaches_the_loop_and_a_bad_one_is_refused() {
+fn with_control_a_mode_word_and_a_modulation_reach_the_loop_and_bad_ones_are_refused() {
     let domain = domain(2);
     let (tap, mut link) = rhythm_daemon::tap::channel(64);
     let mut s = settings(domain, "");
@@ -241,15 +242,49 @@ fn with_control_a_mode_word_reaches_the_loop_and_a_bad_one_is_refused() {
         )
         .unwrap();
     let set_mode = peer.create_publisher::<StringMsg>(&t, None).unwrap();
+    let t = peer
+        .create_topic(
+            &topic_name("/", topic::SET_MODULATION).unwrap(),
+            float64_multi_array_type(),
+            &QosProfile::publisher_default(),
+        )
+        .unwrap();
+    let set_modulation = peer
+        .create_publisher::<Float64MultiArray>(&t, None)
+        .unwrap();
     let word = |w: &str| StringMsg { data: w.to_owned() };
-    // Until discovery has matched them, words may be lost: repeat a bad one, then a good one.
+    let array = |data: &[f64]| Float64MultiArray {
+        data: data.to_vec(),
+        ..Float64MultiArray::default()
+    };
+    // Until discovery has matched them, messages may be lost: repeat a bad one, then a good one.
     let mode = within("a mode switch", || {
         set_mode.publish(word("dance")).unwrap();
         set_mode.publish(word(" hold ")).unwrap();
-        link.take_mode()
+        link.take_command()
     });
-    assert_eq!(mode, Mode::Hold);
+    assert_eq!(mode, Command::Mode(Mode::Hold));
+    let modulation = within("a modulation", || {
+        set_modulation.publish(array(&[9.0, 1.0])).unwrap();
+        set_modulation
+            .publish(array(&[9.0, f64::NAN, -0.25]))
+            .unwrap();
+        link.take_command()
+            .filter(|c| matches!(c, Command::Modulate(_)))
+    });
+    assert_eq!(
+        modulation,
+        Command::Modulate(Modulation {
+            omega: Some(9.0),
+            r: None,
+            g: Some(-0.25),
+        })
+    );
     drop(link);
     let stats = node.join();
     assert!(stats.modes >= 1 && stats.modes_refused >= 1, "{stats:?}");
+    assert!(
+        stats.modulations >= 1 && stats.modulations_refused >= 1,
+        "{stats:?}"
+    );
 }

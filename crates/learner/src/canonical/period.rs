@@ -223,7 +223,9 @@ impl PeriodSupervisor {
         self.since_evaluation += 1;
         // Evaluate once there are two of the shortest periods; lags beyond half the history are
         // not looked at until there is data for them.
-        if self.since_evaluation >= self.evaluate_every && self.differences.count() >= 4 * self.min_lag {
+        if self.since_evaluation >= self.evaluate_every
+            && self.differences.count() >= 4 * self.min_lag
+        {
             self.since_evaluation = 0;
             self.evaluate();
             return true;
@@ -292,12 +294,14 @@ impl PeriodSupervisor {
         // Lags up to two thirds of the history: each lag's sum is divided by the weight of the
         // terms it has summed, (1 − ρ^m)/(1 − ρ) after m terms, so that a long lag with fewer terms
         // so far is compared fairly.
-        let lags = self.differences.lags().min(2 * self.differences.count() / 3);
+        let lags = self
+            .differences
+            .lags()
+            .min(2 * self.differences.count() / 3);
         let mut cumulative = 0.0;
         // ρ^m for lag 1, then one factor 1/ρ fewer per lag (m falls by one).
-        let mut rho_m = crate::fastmath::exp(
-            self.differences.count().saturating_sub(1) as f64 * self.rho.ln(),
-        );
+        let mut rho_m =
+            crate::fastmath::exp(self.differences.count().saturating_sub(1) as f64 * self.rho.ln());
         let inv_rho = 1.0 / self.rho;
         let differences = &self.differences.d()[..lags];
         for (tau, (&d, dn)) in differences.iter().zip(self.dn.iter_mut()).enumerate() {

@@ -1,5 +1,6 @@
 //! `rhythm web` in a real browser: headless Chromium, driven over the DevTools protocol, draws a
-//! hand-like figure-8 on the page's drawing area with mouse events, and the daemon's status
+//! hand-like figure-8 on the page's drawing area with a finger (touch events) for a second and
+//! then with mouse events, and the daemon's status
 //! (over `GET /status`) must show that it locked and learned; the page's #replay button and Ω
 //! slider must reach the daemon. The screenshot is kept in the test's output directory, and in
 //! docs/figures/web.png when `RHYTHM_UPDATE_FIGURES` is set. Needs Chromium: `RHYTHM_CHROMIUM=/usr/bin/chromium` (`.ci/run` installs
@@ -125,6 +126,19 @@ impl Cdp {
             "Input.dispatchMouseEvent",
             json!({ "type": kind, "x": x, "y": y, "button": "left", "buttons": buttons,
                     "clickCount": if kind == "mouseMoved" { 0 } else { 1 } }),
+        );
+    }
+
+    /// A touch event of one finger at (x, y); `touchEnd` lifts it.
+    fn touch(&mut self, kind: &str, (x, y): (f64, f64)) {
+        let points = if kind == "touchEnd" {
+            json!([])
+        } else {
+            json!([{ "x": x, "y": y, "id": 1 }])
+        };
+        self.call(
+            "Input.dispatchTouchEvent",
+            json!({ "type": kind, "touchPoints": points }),
         );
     }
 
@@ -274,6 +288,42 @@ fn a_figure8_drawn_in_chromium_is_learned_replayed_and_modulated() {
         let [x, y] = motion.sample(t);
         (cx + x, cy - y)
     };
+    // A finger first: one second of the figure-8 as touch events (the page takes pointer events
+    // of every kind), then it lifts; every sample reaches the daemon.
+    cdp.call(
+        "Emulation.setTouchEmulationEnabled",
+        json!({ "enabled": true, "maxTouchPoints": 1 }),
+    );
+    let taken = |s: &Value| s["ports"]["input"][1].as_u64().expect("input counters");
+    let before = taken(&status(addr));
+    let touch_start = Instant::now();
+    cdp.touch("touchStart", at(0.0));
+    for k in 1..=60u32 {
+        let due = Duration::from_secs_f64(f64::from(k) / 60.0);
+        if let Some(wait) = due.checked_sub(touch_start.elapsed()) {
+            std::thread::sleep(wait);
+        }
+        cdp.touch("touchMove", at(touch_start.elapsed().as_secs_f64()));
+    }
+    cdp.touch("touchEnd", (0.0, 0.0));
+    cdp.call(
+        "Emulation.setTouchEmulationEnabled",
+        json!({ "enabled": false }),
+    );
+    let until = Instant::now() + Duration::from_secs(5);
+    loop {
+        let s = status(addr);
+        if taken(&s) >= before + 40 {
+            assert_eq!(s["ports"]["input"][2], 0, "a touch sample was refused: {s}");
+            break;
+        }
+        assert!(
+            Instant::now() < until,
+            "the touch stroke did not arrive: {s}"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+
     let (x, y) = at(0.0);
     cdp.mouse("mousePressed", x, y, 1);
     let start = Instant::now();

@@ -115,8 +115,8 @@ fn encode_png(rgb: &[u8], w: u32, h: u32) -> Result<Vec<u8>, PlotError> {
     encoder.set_depth(png::BitDepth::Eight);
     // Line drawings on white: the strongest deflate with per-row filters makes them about four
     // times smaller, for a few milliseconds more.
-    encoder.set_compression(png::Compression::Best);
-    encoder.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
+    encoder.set_compression(png::Compression::High);
+    encoder.set_filter(png::Filter::Adaptive);
     let mut writer = encoder
         .write_header()
         .map_err(|e| PlotError::Draw(format!("PNG: {e}")))?;

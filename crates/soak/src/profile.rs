@@ -136,7 +136,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn lossy_is_the_issue_s_profile_on_every_link() {
+    fn lossy_drops_5_duplicates_and_reorders_1_percent_with_2_ms_jitter_on_every_link() {
         let p = Profile::named("lossy").unwrap();
         assert!(p.is_active());
         let f = p.link.injector(9);

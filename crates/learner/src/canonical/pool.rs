@@ -9,8 +9,9 @@
 //! α̇_i = η cos φ_i e               (5)
 //! ```
 //!
-//! Integrated by explicit Euler at the learner's tick, as the paper's Simulink model; the tests of
-//! `tests/canonical.rs` check that this reaches the same frequencies as a fine RK4 integration.
+//! Integrated by explicit Euler at the learner's tick, as the paper's Simulink model;
+//! `tests/faithful.rs` (`euler_at_the_tick_reaches_the_frequencies_of_a_hundredfold_finer_step`)
+//! checks that this reaches the same frequencies as a step a hundred times finer.
 //! Ω is |ω| of the chosen oscillator, and Φ its phase, taken with the sign of ω so that Φ always
 //! advances. This is the faithful system, fragile in the ways the robust default fixes: it will
 //! pick an oscillator whose α is near zero, and Φ jumps when the choice flips. It reports lock

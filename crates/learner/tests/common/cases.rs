@@ -22,7 +22,7 @@ pub enum Variation {
     Plain,
     /// A DC offset of ten times the oscillation's amplitude.
     Offset,
-    /// Multiplied by a factor (0.001 and 1000 in the issue).
+    /// Multiplied by a factor (0.001 and 1000 in the cases).
     Scale(f64),
     /// Amplitude drifting by ±30 % over 20 s.
     AmplitudeDrift,
@@ -397,7 +397,7 @@ pub fn batch_reference(case: &Case, params: &LearnerParams, seed: u64) -> f64 {
     shape_error(case, &ys) / (case.rms * case.units())
 }
 
-/// Every case of the issue: the paper's signals clean and noisy, and the variations.
+/// Every case the learner is held to: the paper's signals clean and noisy, and the variations.
 pub fn all_cases() -> Vec<Case> {
     let signals = [
         Signal::Fig3,

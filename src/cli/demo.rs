@@ -23,11 +23,11 @@ use rhythm_daemon::config::{ArmName, DofSource, LogConfig, Space};
 use rhythm_daemon::daemon::{DaemonHandle, Summary};
 use rhythm_daemon::{Daemon, Options, client};
 use rhythm_feed::clock::MonotonicClock;
-use rhythm_feed::outlet::Outlet;
-use rhythm_feed::queue::Overflow;
-use rhythm_feed::sender::{Feeder, SendConfig};
-use rhythm_feed::synth::{HandMotion, HandParams, Shape, Synth};
+use rhythm_feed::send::outlet::Outlet;
+use rhythm_feed::send::queue::Overflow;
+use rhythm_feed::send::sender::{SendConfig, SenderThread};
 use rhythm_robot::{Arm, RobotModel};
+use rhythm_signals::{HandMotion, HandParams, Shape, Synth};
 use rhythm_sim::{Runtime, SimConfig};
 use rhythm_wire::{Command, ControlKey, Mode, Modulation, Name, ReplyCode};
 use serde_json::{Value, json};
@@ -387,10 +387,10 @@ pub fn run(args: DemoArgs) -> Result<()> {
     let input = addrs.input;
     let fed_at = Instant::now();
     rig.feed = Some(std::thread::spawn(move || -> Result<u64> {
-        let (queue, feeder) = Feeder::start(&SendConfig::new(input, Overflow::DropOldest))?;
+        let (queue, feeder) = SenderThread::start(&SendConfig::new(input, Overflow::DropOldest))?;
         {
             let mut out = Outlet::new(1, &queue, feeder.counters(), &stop);
-            rhythm_feed::synth_feed::run_synth(
+            rhythm_feed::source::synth::run_synth(
                 &synth,
                 100.0,
                 None,

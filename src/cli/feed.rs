@@ -7,18 +7,20 @@
 
 use anyhow::{Context, Result, anyhow, bail};
 use rhythm_feed::clock::MonotonicClock;
-use rhythm_feed::device::{self, DeviceError, INPUT_DIR, OpenDevice, PERMISSION_FIX};
-use rhythm_feed::line::LineFormat;
-use rhythm_feed::lines::{LinesOptions, feed_lines};
-use rhythm_feed::outlet::Outlet;
-use rhythm_feed::queue::Overflow;
-use rhythm_feed::record::CsvRecorder;
-use rhythm_feed::replay::{Replay, run_replay};
-use rhythm_feed::sender::{DEFAULT_BURST, DEFAULT_MAX_RATE, DEFAULT_QUEUE, Feeder, SendConfig};
-use rhythm_feed::stats::Stats;
-use rhythm_feed::synth::{HandParams, Synth};
-use rhythm_feed::synth_feed::{self, DEFAULT_RATE, run_synth};
+use rhythm_feed::parse::line::LineFormat;
+use rhythm_feed::send::outlet::Outlet;
+use rhythm_feed::send::queue::Overflow;
+use rhythm_feed::send::record::CsvRecorder;
+use rhythm_feed::send::sender::{
+    DEFAULT_BURST, DEFAULT_MAX_RATE, DEFAULT_QUEUE, SendConfig, SenderThread,
+};
+use rhythm_feed::send::stats::Stats;
+use rhythm_feed::source::csv::{Playback, run_playback};
+use rhythm_feed::source::evdev::{self, DeviceError, INPUT_DIR, OpenDevice, PERMISSION_FIX};
+use rhythm_feed::source::stdin::{LinesOptions, feed_lines};
+use rhythm_feed::source::synth::{self, DEFAULT_RATE, run_synth};
 use rhythm_feed::{DEFAULT_DEVICE_ID, DEFAULT_TARGET};
+use rhythm_signals::{HandParams, Synth};
 use std::net::{SocketAddr, ToSocketAddrs};
 use std::path::PathBuf;
 use std::sync::atomic::Ordering;
@@ -90,7 +92,7 @@ fn parse_addr(s: &str) -> Result<SocketAddr, String> {
 pub enum Source {
     /// One sample per line of standard input: numbers separated by spaces, tabs or commas.
     Stdin(StdinArgs),
-    /// Replay a recording (the CSV format of `rhythm learn`) in real time.
+    /// Play a recording back (the CSV format of `rhythm learn`) in real time.
     Csv(CsvArgs),
     /// A synthetic movement: the paper's signals, or hand-like circle, figure8, drums.
     Synth(SynthArgs),
@@ -119,7 +121,7 @@ pub struct StdinArgs {
 pub struct CsvArgs {
     /// The recording: header `t,<dof>,...`, t in seconds, never decreasing.
     pub file: PathBuf,
-    /// Replay speed factor (2: twice as fast).
+    /// Playback speed factor (2: twice as fast).
     #[arg(long, value_name = "X", default_value_t = 1.0)]
     pub speed: f64,
     /// Start again after the last row, until Ctrl-C.
@@ -169,7 +171,7 @@ pub struct MouseArgs {
     #[arg(long, value_name = "PATH")]
     pub device: Option<PathBuf>,
     /// Samples per second.
-    #[arg(long, value_name = "HZ", default_value_t = device::DEFAULT_DEVICE_RATE)]
+    #[arg(long, value_name = "HZ", default_value_t = evdev::DEFAULT_DEVICE_RATE)]
     pub rate: f64,
     /// Add a third channel with the buttons held (left 1 + right 2 + middle 4).
     #[arg(long)]
@@ -194,7 +196,7 @@ pub struct WiimoteArgs {
     #[arg(long, value_name = "PATH")]
     pub device: Vec<PathBuf>,
     /// Samples per second.
-    #[arg(long, value_name = "HZ", default_value_t = device::DEFAULT_DEVICE_RATE)]
+    #[arg(long, value_name = "HZ", default_value_t = evdev::DEFAULT_DEVICE_RATE)]
     pub rate: f64,
     /// Where the evdev devices are.
     #[arg(long, value_name = "DIR", default_value = INPUT_DIR)]
@@ -223,7 +225,7 @@ pub fn run(args: FeedArgs) -> Result<()> {
 }
 
 fn list(args: &ListArgs) -> Result<()> {
-    let candidates = match device::list(&args.input_dir) {
+    let candidates = match evdev::list(&args.input_dir) {
         Ok(c) => c,
         Err(e @ DeviceError::NoInputDir { .. }) => {
             println!("{e}");
@@ -281,7 +283,7 @@ fn write_synth_csv(s: &SynthArgs) -> Result<()> {
     let synth = synth(s)?;
     let path = s.csv.as_ref().expect("called with --csv");
     let seconds = s.seconds.expect("clap requires --seconds with --csv");
-    let rows = synth_feed::write_csv(&synth, s.rate, seconds, path)
+    let rows = synth::write_csv(&synth, s.rate, seconds, path)
         .with_context(|| format!("writing {}", path.display()))?;
     println!(
         "wrote {rows} rows of {} ({} at {} Hz) to {}",
@@ -312,7 +314,7 @@ fn record_of(source: &Source) -> Record {
         Source::Wiimote(a) => a
             .csv
             .clone()
-            .map(|p| (p, rhythm_feed::event::WIIMOTE_CHANNELS.to_vec())),
+            .map(|p| (p, rhythm_feed::parse::event::WIIMOTE_CHANNELS.to_vec())),
         _ => None,
     }
 }
@@ -344,14 +346,14 @@ fn prepare(source: Source, send: &SendArgs) -> Result<(Job, Overflow, String)> {
         }
         Source::Csv(a) => {
             let demo = crate::bundled::read_demo(&a.file)?;
-            let replay = Replay::new(demo, a.speed, a.looping)
+            let playback = Playback::new(demo, a.speed, a.looping)
                 .with_context(|| format!("{}", a.file.display()))?;
-            if replay.row_rate() > send.max_rate {
+            if playback.row_rate() > send.max_rate {
                 eprintln!(
                     "rhythm feed: warning: {} has {:.0} rows/s at speed {}, more than --max-rate {}: \
-                     the replay will fall behind (or drop rows with --overflow drop-oldest)",
+                     the playback will fall behind (or drop rows with --overflow drop-oldest)",
                     a.file.display(),
-                    replay.row_rate(),
+                    playback.row_rate(),
                     a.speed,
                     send.max_rate
                 );
@@ -359,8 +361,8 @@ fn prepare(source: Source, send: &SendArgs) -> Result<(Job, Overflow, String)> {
             let what = format!(
                 "{} ({} rows of {}{}{})",
                 a.file.display(),
-                replay.demo().t.len(),
-                replay.demo().names.join(", "),
+                playback.demo().t.len(),
+                playback.demo().names.join(", "),
                 if a.speed == 1.0 {
                     String::new()
                 } else {
@@ -369,12 +371,12 @@ fn prepare(source: Source, send: &SendArgs) -> Result<(Job, Overflow, String)> {
                 if a.looping { ", looping" } else { "" }
             );
             let job: Job =
-                Box::new(move |out| Ok(run_replay(&replay, out, &MonotonicClock::new())?));
+                Box::new(move |out| Ok(run_playback(&playback, out, &MonotonicClock::new())?));
             (job, Overflow::Block, what)
         }
         Source::Synth(a) => {
             let synth = synth(&a)?;
-            rhythm_feed::pace::check_rate(a.rate)?;
+            rhythm_feed::source::pace::check_rate(a.rate)?;
             let what = format!(
                 "synth {} ({} at {} Hz{})",
                 synth.name(),
@@ -398,25 +400,25 @@ fn prepare(source: Source, send: &SendArgs) -> Result<(Job, Overflow, String)> {
             (job, Overflow::DropOldest, what)
         }
         Source::Mouse(a) => {
-            rhythm_feed::pace::check_rate(a.rate)?;
-            let dev = device::find_mouse(a.device.as_deref(), &a.input_dir)?;
+            rhythm_feed::source::pace::check_rate(a.rate)?;
+            let dev = evdev::find_mouse(a.device.as_deref(), &a.input_dir)?;
             let what = format!(
                 "mouse {} at {} Hz",
                 describe(std::slice::from_ref(&dev)),
                 a.rate
             );
             let job: Job =
-                Box::new(move |out| Ok(device::run_mouse(dev, a.rate, a.buttons, a.grab, out)?));
+                Box::new(move |out| Ok(evdev::run_mouse(dev, a.rate, a.buttons, a.grab, out)?));
             (job, Overflow::DropOldest, what)
         }
         Source::Wiimote(a) => {
-            rhythm_feed::pace::check_rate(a.rate)?;
+            rhythm_feed::source::pace::check_rate(a.rate)?;
             if a.device.len() > 2 {
                 bail!("--device: at most two, the remote's IR and accelerometer devices");
             }
-            let devs = device::find_wiimote(&a.device, &a.input_dir)?;
+            let devs = evdev::find_wiimote(&a.device, &a.input_dir)?;
             let what = format!("Wii Remote {} at {} Hz", describe(&devs), a.rate);
-            let job: Job = Box::new(move |out| Ok(device::run_wiimote(devs, a.rate, out)?));
+            let job: Job = Box::new(move |out| Ok(evdev::run_wiimote(devs, a.rate, out)?));
             (job, Overflow::DropOldest, what)
         }
         Source::List(_) => unreachable!("handled before"),
@@ -447,7 +449,7 @@ fn stream(source: Source, send: &SendArgs) -> Result<()> {
     };
     // A second signal while the first is being handled ends the process at once.
     let stop = rhythm_rt::signal::stop_on_signals().context("installing the Ctrl-C handler")?;
-    let (queue, feeder) = Feeder::start_recording(&config, recorder)?;
+    let (queue, feeder) = SenderThread::start_recording(&config, recorder)?;
     eprintln!(
         "rhythm feed: {what} → {} (device {}, at most {} datagrams/s, queue of {} that {})",
         config.target,

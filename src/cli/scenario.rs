@@ -26,11 +26,11 @@ use rhythm_daemon::daemon::Addrs;
 use rhythm_daemon::record::Recorded;
 use rhythm_daemon::{Daemon, Options};
 use rhythm_feed::clock::MonotonicClock;
-use rhythm_feed::outlet::Outlet;
-use rhythm_feed::queue::Overflow;
-use rhythm_feed::sender::{Feeder, SendConfig};
-use rhythm_feed::synth::{HandMotion, HandParams, Shape, Synth};
+use rhythm_feed::send::outlet::Outlet;
+use rhythm_feed::send::queue::Overflow;
+use rhythm_feed::send::sender::{SendConfig, SenderThread};
 use rhythm_robot::{Arm, RobotModel};
+use rhythm_signals::{HandMotion, HandParams, Shape, Synth};
 use rhythm_sim::{Runtime, SimConfig, TeacherConfig};
 use rhythm_wire::{Command, Mode, Modulation, Name};
 use serde_json::{Value, json};
@@ -643,10 +643,10 @@ fn drumming(args: &DemoArgs) -> Result<()> {
     let input = addrs.input;
     let fed_at = Instant::now();
     rig.feed = Some(std::thread::spawn(move || -> Result<u64> {
-        let (queue, feeder) = Feeder::start(&SendConfig::new(input, Overflow::DropOldest))?;
+        let (queue, feeder) = SenderThread::start(&SendConfig::new(input, Overflow::DropOldest))?;
         {
             let mut out = Outlet::new(1, &queue, feeder.counters(), &stop);
-            rhythm_feed::synth_feed::run_synth(
+            rhythm_feed::source::synth::run_synth(
                 &synth,
                 100.0,
                 None,
@@ -707,7 +707,7 @@ fn drumming(args: &DemoArgs) -> Result<()> {
         let v: Vec<(f64, f64)> = (0..(taught_s * 100.0) as usize)
             .map(|k| {
                 let t = switch_s - taught_s + 0.01 * k as f64;
-                let y = rhythm_feed::synth::drumming(&motion, t)[2 * hand + 1];
+                let y = rhythm_signals::drumming(&motion, t)[2 * hand + 1];
                 (t, -1.0 + 2.0 * (y - min) / (max - min))
             })
             .collect();

@@ -12,7 +12,7 @@ use std::process::{Child, Command, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-use rhythm_feed::synth::{HandMotion, HandParams, Shape};
+use rhythm_signals::{HandMotion, HandParams, Shape};
 use serde_json::{Value, json};
 use tokio_tungstenite::tungstenite::{self, Message, WebSocket};
 

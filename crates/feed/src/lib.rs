@@ -5,57 +5,50 @@
 //!
 //! ```text
 //!  source (caller's thread)  ──▶  bounded queue  ──▶  sender thread  ──▶  UdpSink
-//!  parse / replay / sample        Overflow policy     RateLimiter          one datagram
+//!  parse / play back / sample     Overflow policy     RateLimiter          one datagram
 //!  stamp sequence + time          drops counted       absolute times       per sample
 //! ```
 //!
-//! * Pure parts, tested without I/O: [`line`] (one stdin line), [`event`] (evdev events to
-//!   mouse and Wii Remote samples), [`synth`] (the generators), [`limit`] (rate limits on an
-//!   injected time), [`pace`] (absolute deadlines on a [`clock::Clock`]).
-//! * Sources: [`lines::feed_lines`] (`stdin`), [`replay::run_replay`] (`csv`),
-//!   [`synth_feed::run_synth`] (`synth`), [`device::run_mouse`] and [`device::run_wiimote`].
-//!   Each pushes into an [`outlet::Outlet`], which numbers the samples from 1 per device.
-//! * Sending: [`sender::Feeder`] owns the queue's consumer, the [`sink::UdpSink`] and the
-//!   sender thread; [`stats::Counters`] count everything, readable at any time.
+//! The crate is arranged by role:
+//!
+//! * [`parse`], pure and tested without I/O: [`parse::line`] (one stdin line) and
+//!   [`parse::event`] (evdev events to mouse and Wii Remote samples).
+//! * [`source`], one per `rhythm feed` subcommand: [`source::stdin::feed_lines`] (`stdin`),
+//!   [`source::csv::run_playback`] (`csv`), [`source::synth::run_synth`] (`synth`, the
+//!   generators of `rhythm_signals`), [`source::evdev::run_mouse`] and
+//!   [`source::evdev::run_wiimote`]; [`source::pace`] keeps absolute deadlines on a
+//!   [`clock::Clock`]. Each pushes into a [`send::outlet::Outlet`], which numbers the samples
+//!   from 1 per device.
+//! * [`send`]: [`send::sender::SenderThread`] owns the queue's consumer, the
+//!   [`send::sink::UdpSink`] and the sender thread, paced by [`send::limit`] (pure, on an
+//!   injected time); [`send::stats::Counters`] count everything, readable at any time.
 //!
 //! Every sample carries a sequence number (1, 2, … per device; a gap at the receiver means a
 //! sample was dropped or lost) and the device time in nanoseconds: the line's timestamp or the
-//! feed's own monotonic clock for `stdin`, the replay time for `csv`, k/rate for `synth`, and the
-//! sampling instant on the evdev event clock for `mouse` and `wiimote`.
+//! feed's own monotonic clock for `stdin`, the playback time for `csv`, k/rate for `synth`, and
+//! the sampling instant on the evdev event clock for `mouse` and `wiimote`.
 //!
 //! ```no_run
-//! use rhythm_feed::{DEFAULT_TARGET, clock::MonotonicClock, outlet::Outlet, queue::Overflow};
-//! use rhythm_feed::sender::{Feeder, SendConfig};
-//! use rhythm_feed::synth::{HandMotion, HandParams, Shape, Synth};
+//! use rhythm_feed::{DEFAULT_TARGET, clock::MonotonicClock};
+//! use rhythm_feed::send::{outlet::Outlet, queue::Overflow};
+//! use rhythm_feed::send::sender::{SendConfig, SenderThread};
+//! use rhythm_signals::{HandMotion, HandParams, Shape, Synth};
 //! use std::sync::atomic::AtomicBool;
 //!
 //! let synth = Synth::Hand(HandMotion::new(Shape::Figure8, HandParams::default(), 42)?);
-//! let (queue, feeder) = Feeder::start(&SendConfig::new(DEFAULT_TARGET, Overflow::DropOldest))?;
+//! let (queue, sender) = SenderThread::start(&SendConfig::new(DEFAULT_TARGET, Overflow::DropOldest))?;
 //! let stop = AtomicBool::new(false);
-//! let mut out = Outlet::new(1, &queue, feeder.counters(), &stop);
-//! rhythm_feed::synth_feed::run_synth(&synth, 100.0, Some(30.0), &mut out, &MonotonicClock::new())?;
+//! let mut out = Outlet::new(1, &queue, sender.counters(), &stop);
+//! rhythm_feed::source::synth::run_synth(&synth, 100.0, Some(30.0), &mut out, &MonotonicClock::new())?;
 //! drop(queue);
-//! println!("sent {}", feeder.finish().sent);
+//! println!("sent {}", sender.finish().sent);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
 pub mod clock;
-pub mod device;
-pub mod event;
-pub mod limit;
-pub mod line;
-pub mod lines;
-pub mod outlet;
-pub mod pace;
-pub mod queue;
-pub mod record;
-pub mod replay;
-pub mod sample;
-pub mod sender;
-pub mod sink;
-pub mod stats;
-pub mod synth;
-pub mod synth_feed;
+pub mod parse;
+pub mod send;
+pub mod source;
 
 use std::net::{Ipv4Addr, SocketAddr, SocketAddrV4};
 

@@ -119,7 +119,12 @@ fn a_learning_trace_draws_as_svg_and_png() {
     // Every panel has drawn something other than white.
     let decoder = png::Decoder::new(std::io::Cursor::new(&bytes));
     let mut reader = decoder.read_info().unwrap();
-    let mut rgb = vec![0; reader.output_buffer_size().expect("the image fits in memory")];
+    let mut rgb = vec![
+        0;
+        reader
+            .output_buffer_size()
+            .expect("the image fits in memory")
+    ];
     let info = reader.next_frame(&mut rgb).unwrap();
     let (w, pw, ph) = (
         info.width as usize,

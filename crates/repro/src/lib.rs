@@ -3,7 +3,7 @@
 //! it, beside what the paper claims.
 //!
 //! Each figure runs the paper's signal ([`rhythm_learner::signals::Signal`], or a seeded
-//! hand-like movement of [`rhythm_feed::synth`]) through the learner with the paper's system
+//! hand-like movement of [`rhythm_signals`]) through the learner with the paper's system
 //! ([`LearnerParams::paper`]: the pool of eqs. (1)–(5), N = 25, λ fixed) where the figure shows
 //! the paper's behaviour, and with the robust default ([`LearnerParams::default`]) beside it
 //! where the comparison teaches something. Everything is deterministic: the same numbers on
@@ -36,7 +36,7 @@ pub enum ReproError {
     Step(#[from] rhythm_learner::StepError),
     /// A synthetic movement could not be built.
     #[error("synthetic movement: {0}")]
-    Synth(#[from] rhythm_feed::synth::SynthError),
+    Synth(#[from] rhythm_signals::SynthError),
 }
 
 /// A figure's entry: its id and how it is regenerated.

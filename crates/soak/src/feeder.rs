@@ -14,8 +14,8 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::Duration;
 
-use rhythm_feed::synth::HandMotion;
 use rhythm_rt::time as rt;
+use rhythm_signals::HandMotion;
 use rhythm_sim::faults::InjectorStats;
 use rhythm_sim::{FaultInjector, FaultProfile, SimTime};
 use rhythm_wire::{InputSample, MAX_DATAGRAM, Message};
@@ -216,7 +216,7 @@ mod tests {
 
     #[test]
     fn samples_reach_the_socket_through_the_injector() {
-        use rhythm_feed::synth::{HandParams, Shape};
+        use rhythm_signals::{HandParams, Shape};
         let rx = UdpSocket::bind("127.0.0.1:0").unwrap();
         rx.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
         let motion = HandMotion::new(Shape::Figure8, HandParams::default(), 1).unwrap();

@@ -10,8 +10,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use rhythm_daemon::DaemonConfig;
-use rhythm_feed::synth::{HandMotion, HandParams, Shape};
 use rhythm_learner::LearnerParams;
+use rhythm_signals::{HandMotion, HandParams, Shape};
 use rhythm_wire::{Command, Mode, Modulation, ReplyCode};
 use serde_json::Value;
 

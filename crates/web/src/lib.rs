@@ -16,7 +16,7 @@
 //! * [`protocol`] is the JSON the page sends, checked value by value, and the device clock the
 //!   pointer's event times are placed on.
 //! * [`pointer`] sends the demonstrator's samples through the feed crate's `Outlet` and
-//!   `Feeder`, as `rhythm feed` does: device [`WebConfig::device`], channel 0 x and channel 1 y
+//!   `SenderThread`, as `rhythm feed` does: device [`WebConfig::device`], channel 0 x and channel 1 y
 //!   (CSS px from the drawing area's lower-left corner, y up).
 //! * [`control`] signs the page's commands with the key the server holds.
 //! * [`live`] turns the daemon's tick records into the page's view.
@@ -102,7 +102,7 @@ pub enum WebError {
     },
     /// The feed of pointer samples.
     #[error("the page's feed: {0}")]
-    Feed(#[from] rhythm_feed::sender::StartError),
+    Feed(#[from] rhythm_feed::send::sender::StartError),
     /// A thread or the runtime.
     #[error("the page's server: {0}")]
     Thread(std::io::Error),

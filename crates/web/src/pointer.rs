@@ -1,5 +1,5 @@
 //! The demonstrator's pointer samples on their way to the daemon: a thread that pushes each
-//! through a feed [`Outlet`] (numbered, stamped with its device time) into the [`Feeder`] that
+//! through a feed [`Outlet`] (numbered, stamped with its device time) into the [`SenderThread`] that
 //! sends them as `InputSample` datagrams, exactly as `rhythm feed` does.
 
 use std::net::SocketAddr;
@@ -7,9 +7,9 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::thread::JoinHandle;
 
 use crossbeam_channel::{Sender, TrySendError};
-use rhythm_feed::outlet::Outlet;
-use rhythm_feed::queue::Overflow;
-use rhythm_feed::sender::{Feeder, SendConfig, StartError};
+use rhythm_feed::send::outlet::Outlet;
+use rhythm_feed::send::queue::Overflow;
+use rhythm_feed::send::sender::{SendConfig, SenderThread, StartError};
 
 /// Samples waiting for the feed thread at most.
 const QUEUE: usize = 1024;
@@ -33,7 +33,7 @@ impl PointerFeed {
         let (tx, rx) = crossbeam_channel::bounded::<PointerSample>(QUEUE);
         let mut config = SendConfig::new(target, Overflow::DropOldest);
         config.max_rate = MAX_RATE;
-        let (queue, feeder) = Feeder::start(&config)?;
+        let (queue, feeder) = SenderThread::start(&config)?;
         let thread = std::thread::Builder::new()
             .name("rhythm-web-feed".into())
             .spawn(move || {

@@ -17,9 +17,9 @@ mod values;
 
 use rhythm_daemon::DaemonConfig;
 use rhythm_daemon::record::Recorded;
-use rhythm_feed::synth::{HandMotion, HandParams, Shape};
 use rhythm_learner::LearnerParams;
 use rhythm_robot::RobotModel;
+use rhythm_signals::{HandMotion, HandParams, Shape};
 use rhythm_sim::FaultProfile;
 use rhythm_soak::child::Child;
 use rhythm_soak::feeder::{FeedConfig, Feeder};

@@ -1,9 +1,9 @@
 //! [`Outlet`]: where a source puts its samples — it numbers them, queues them, and tells the
 //! source when to stop.
 
-use crate::queue::{Closed, Producer};
-use crate::sample::Stamper;
-use crate::stats::Counters;
+use crate::send::queue::{Closed, Producer};
+use crate::send::sample::Stamper;
+use crate::send::stats::Counters;
 use rhythm_wire::{InputSample, ValueError};
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -43,7 +43,7 @@ impl<'a> Outlet<'a> {
         }
     }
 
-    /// Numbers and queues one sample (see [`crate::sample::sample`] for `valid_mask`), and
+    /// Numbers and queues one sample (see [`crate::send::sample::sample`] for `valid_mask`), and
     /// returns it.
     pub fn push(
         &mut self,

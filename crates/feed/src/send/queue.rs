@@ -1,7 +1,7 @@
 //! The bounded queue between a source and the sender: a fixed capacity, so a flood cannot grow
 //! memory, and an [`Overflow`] policy for when it is full, with every discarded sample counted.
 
-use crate::stats::Counters;
+use crate::send::stats::Counters;
 use crossbeam_channel::{Receiver, Sender, TryRecvError, TrySendError};
 use rhythm_wire::InputSample;
 use std::sync::Arc;
@@ -92,6 +92,9 @@ impl Producer {
                 let mut sample = sample;
                 loop {
                     match self.tx.try_send(sample) {
+                        // The receiver kept here holds the channel open: a consumer that went
+                        // while the sample was queued has not taken it.
+                        Ok(()) if self.consumer_gone.load(Ordering::Acquire) => return Err(Closed),
                         Ok(()) => return Ok(()),
                         Err(TrySendError::Full(back)) => {
                             sample = back;
@@ -204,6 +207,22 @@ mod tests {
         assert_eq!(got, (1..=1000).collect::<Vec<_>>());
         assert!(most <= 2, "the queue held {most}");
         assert_eq!(counters.snapshot().dropped, 0);
+    }
+
+    #[test]
+    fn a_consumer_dropped_while_the_producer_pushes_closes_the_queue() {
+        for overflow in [Overflow::Block, Overflow::DropOldest, Overflow::DropNewest] {
+            let (p, c) = bounded(2, overflow, Arc::new(Counters::new()));
+            let producer =
+                std::thread::spawn(move || (1..).find(|&seq| p.push(sample(seq)).is_err()));
+            // Take a few so the producer is mid-stream, then go.
+            for _ in 0..3 {
+                c.pop().expect("the producer is alive");
+            }
+            drop(c);
+            let closed_at = producer.join().unwrap().unwrap();
+            assert!(closed_at > 3, "{overflow:?}: closed at {closed_at}");
+        }
     }
 
     #[test]

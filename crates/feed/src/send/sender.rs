@@ -1,12 +1,12 @@
 //! The sending side of a feed: [`run_sender`] drains the queue into the [`UdpSink`] under the
-//! [`RateLimiter`], on any [`Clock`]; [`Feeder`] runs it on its own thread for a source to feed.
+//! [`RateLimiter`], on any [`Clock`]; [`SenderThread`] runs it on its own thread for a source to feed.
 
 use crate::clock::{Clock, MonotonicClock};
-use crate::limit::{LimitError, RateLimiter};
-use crate::queue::{self, Consumer, Overflow, Producer};
-use crate::record::CsvRecorder;
-use crate::sink::{SinkError, UdpSink};
-use crate::stats::{Counters, Stats};
+use crate::send::limit::{LimitError, RateLimiter};
+use crate::send::queue::{self, Consumer, Overflow, Producer};
+use crate::send::record::CsvRecorder;
+use crate::send::sink::{SinkError, UdpSink};
+use crate::send::stats::{Counters, Stats};
 use std::net::SocketAddr;
 use std::sync::Arc;
 use std::thread::JoinHandle;
@@ -104,25 +104,25 @@ pub fn run_sender_recording<C: Clock>(
 
 /// A running sender thread and its counters.
 #[derive(Debug)]
-pub struct Feeder {
+pub struct SenderThread {
     counters: Arc<Counters>,
     target: SocketAddr,
     thread: JoinHandle<Option<CsvRecorder>>,
 }
 
-impl Feeder {
+impl SenderThread {
     /// Opens the socket and starts the sender thread; the source pushes into the returned
     /// [`Producer`]. The sender stops once the producer is dropped and the queue is empty.
-    pub fn start(config: &SendConfig) -> Result<(Producer, Feeder), StartError> {
+    pub fn start(config: &SendConfig) -> Result<(Producer, SenderThread), StartError> {
         Self::start_recording(config, None)
     }
 
-    /// [`Feeder::start`], and every sample sent also goes to `record`, handed back by
-    /// [`Feeder::finish_recording`].
+    /// [`SenderThread::start`], and every sample sent also goes to `record`, handed back by
+    /// [`SenderThread::finish_recording`].
     pub fn start_recording(
         config: &SendConfig,
         record: Option<CsvRecorder>,
-    ) -> Result<(Producer, Feeder), StartError> {
+    ) -> Result<(Producer, SenderThread), StartError> {
         let mut record = record;
         let mut limiter = RateLimiter::new(config.max_rate, config.burst)?;
         let mut sink = UdpSink::new(config.target)?;
@@ -145,7 +145,7 @@ impl Feeder {
             .map_err(StartError::Thread)?;
         Ok((
             producer,
-            Feeder {
+            SenderThread {
                 counters,
                 target: config.target,
                 thread,
@@ -174,7 +174,7 @@ impl Feeder {
         self.finish_recording().0
     }
 
-    /// [`Feeder::finish`], and the recorder given to [`Feeder::start_recording`] (`None` without
+    /// [`SenderThread::finish`], and the recorder given to [`SenderThread::start_recording`] (`None` without
     /// one, or if the sender panicked).
     pub fn finish_recording(self) -> (Stats, Option<CsvRecorder>) {
         // A panic in the sender leaves the counters as they were; report those.

@@ -1,22 +1,22 @@
-//! The `csv` source: replays a demonstration recording (the CSV format of `rhythm learn`, read
+//! The `csv` source: plays back a demonstration recording (the CSV format of `rhythm learn`, read
 //! by `rhythm-io`) in real time, each row at its own absolute deadline, optionally looped and
 //! at another speed.
 //!
-//! A row's time is its replay time: (t − t₀)/speed, plus one loop length per completed loop, in
+//! A row's time is its playback time: (t − t₀)/speed, plus one loop length per completed loop, in
 //! nanoseconds. At speed 1 without looping it is the file's t − t₀. A loop is the file's span
 //! plus its mean row interval, so the first row of the next pass follows the last row by one
-//! typical step. A replay that falls behind (a full queue) catches up at the sending rate; it
+//! typical step. A playback that falls behind (a full queue) catches up at the sending rate; it
 //! never skips a row.
 
 use crate::clock::Clock;
-use crate::outlet::{Outlet, PushError};
+use crate::send::outlet::{Outlet, PushError};
 use rhythm_io::Demo;
 use rhythm_wire::MAX_CHANNELS;
 use std::time::Duration;
 
-/// Why a recording cannot be replayed.
+/// Why a recording cannot be played back.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum ReplayError {
+pub enum PlaybackError {
     /// More DOF than an InputSample carries.
     #[error("{0} DOF: an InputSample carries at most {MAX_CHANNELS} channels")]
     TooManyChannels(usize),
@@ -25,23 +25,23 @@ pub enum ReplayError {
     Speed(f64),
 }
 
-/// A recording ready to replay.
+/// A recording ready to play back.
 #[derive(Debug, Clone)]
-pub struct Replay {
+pub struct Playback {
     demo: Demo,
     speed: f64,
     looping: bool,
     loop_span: f64,
 }
 
-impl Replay {
+impl Playback {
     /// Replays `demo` at `speed` (2: twice as fast), forever if `looping`.
-    pub fn new(demo: Demo, speed: f64, looping: bool) -> Result<Self, ReplayError> {
+    pub fn new(demo: Demo, speed: f64, looping: bool) -> Result<Self, PlaybackError> {
         if demo.n_dof() > MAX_CHANNELS {
-            return Err(ReplayError::TooManyChannels(demo.n_dof()));
+            return Err(PlaybackError::TooManyChannels(demo.n_dof()));
         }
         if !(speed.is_finite() && speed > 0.0) {
-            return Err(ReplayError::Speed(speed));
+            return Err(PlaybackError::Speed(speed));
         }
         let rows = demo.t.len();
         let loop_span = demo.duration() * rows as f64 / (rows - 1) as f64;
@@ -58,12 +58,12 @@ impl Replay {
         &self.demo
     }
 
-    /// The rows per second the replay sends, on average.
+    /// The rows per second the playback sends, on average.
     pub fn row_rate(&self) -> f64 {
         (self.demo.t.len() - 1) as f64 / self.demo.duration() * self.speed
     }
 
-    /// Every row in order with its replay time, ns; endless when looping.
+    /// Every row in order with its playback time, ns; endless when looping.
     pub fn rows(&self) -> impl Iterator<Item = (u64, &[f64])> + '_ {
         let passes = if self.looping { u64::MAX } else { 1 };
         let t0 = self.demo.t[0];
@@ -83,16 +83,16 @@ impl Replay {
     }
 }
 
-/// Sends the rows at start + their replay time on `clock`, until the end (or the outlet says
+/// Sends the rows at start + their playback time on `clock`, until the end (or the outlet says
 /// stop, checked before every row).
-pub fn run_replay<C: Clock>(
-    replay: &Replay,
+pub fn run_playback<C: Clock>(
+    playback: &Playback,
     out: &mut Outlet<'_>,
     clock: &C,
 ) -> Result<(), PushError> {
     let start = clock.now();
     let all_valid = u8::MAX;
-    for (time_ns, row) in replay.rows() {
+    for (time_ns, row) in playback.rows() {
         if out.stopped() {
             break;
         }
@@ -113,7 +113,7 @@ mod tests {
 
     #[test]
     fn times_are_relative_to_the_first_row_and_scaled_by_speed() {
-        let r = Replay::new(demo(), 2.0, false).unwrap();
+        let r = Playback::new(demo(), 2.0, false).unwrap();
         let rows: Vec<(u64, Vec<f64>)> = r.rows().map(|(t, v)| (t, v.to_vec())).collect();
         assert_eq!(
             rows,
@@ -128,7 +128,7 @@ mod tests {
 
     #[test]
     fn a_loop_follows_the_last_row_by_the_mean_step() {
-        let r = Replay::new(demo(), 1.0, true).unwrap();
+        let r = Playback::new(demo(), 1.0, true).unwrap();
         let times: Vec<u64> = r.rows().take(7).map(|(t, _)| t).collect();
         let ms = 1_000_000;
         assert_eq!(times, [0, 250, 500, 750, 1000, 1250, 1500].map(|x| x * ms));
@@ -137,8 +137,8 @@ mod tests {
     #[test]
     fn bad_replays_are_refused() {
         assert_eq!(
-            Replay::new(demo(), 0.0, false).unwrap_err(),
-            ReplayError::Speed(0.0)
+            Playback::new(demo(), 0.0, false).unwrap_err(),
+            PlaybackError::Speed(0.0)
         );
         let wide = Demo::parse(
             "t,a,b,c,d,e,f,g,h,i\n0,1,1,1,1,1,1,1,1,1\n1,1,1,1,1,1,1,1,1,1\n",
@@ -146,8 +146,8 @@ mod tests {
         )
         .unwrap();
         assert_eq!(
-            Replay::new(wide, 1.0, false).unwrap_err(),
-            ReplayError::TooManyChannels(9)
+            Playback::new(wide, 1.0, false).unwrap_err(),
+            PlaybackError::TooManyChannels(9)
         );
     }
 }

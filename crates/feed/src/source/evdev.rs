@@ -9,9 +9,9 @@
 //! it; it is made strictly increasing should the system clock be stepped back.
 
 use crate::clock::MonotonicClock;
-use crate::event::{DeviceEvent, Mapper, MouseMapper, Part, WiimoteMapper, system_ns};
-use crate::outlet::{Outlet, PushError};
-use crate::pace::{RateError, Ticker};
+use crate::parse::event::{DeviceEvent, Mapper, MouseMapper, Part, WiimoteMapper, system_ns};
+use crate::send::outlet::{Outlet, PushError};
+use crate::source::pace::{RateError, Ticker};
 use crossbeam_channel::TryRecvError;
 use evdev::{AbsoluteAxisCode, KeyCode, RelativeAxisCode};
 use rhythm_wire::MAX_CHANNELS;

@@ -2,9 +2,9 @@
 //! one sample of each good line, in order, and reports malformed ones, rate-limited, by number.
 
 use crate::clock::{Clock, as_nanos};
-use crate::limit::{Report, ReportLimiter};
-use crate::line::{LineError, LineFormat, LineParser, Malformed};
-use crate::outlet::{Outlet, PushError};
+use crate::parse::line::{LineError, LineFormat, LineParser, Malformed};
+use crate::send::limit::{Report, ReportLimiter};
+use crate::send::outlet::{Outlet, PushError};
 use std::io::{self, BufRead, Write};
 use std::time::Duration;
 

@@ -2,10 +2,10 @@
 //! demonstration CSV in the format of `rhythm learn`.
 
 use crate::clock::Clock;
-use crate::outlet::{Outlet, PushError};
-use crate::pace::{RateError, Ticker, check_rate};
-use crate::synth::Synth;
+use crate::send::outlet::{Outlet, PushError};
+use crate::source::pace::{RateError, Ticker, check_rate};
 use rhythm_io::TraceWriter;
+use rhythm_signals::Synth;
 use rhythm_wire::MAX_CHANNELS;
 use std::io;
 use std::path::Path;

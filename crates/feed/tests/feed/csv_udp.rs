@@ -1,12 +1,12 @@
-//! The csv source end to end: a recording in a temporary file, replayed on a virtual clock,
+//! The csv source end to end: a recording in a temporary file, played back on a virtual clock,
 //! datagrams on a loopback socket.
 
 use crate::support::Receiver;
 use rhythm_feed::clock::{Clock, ManualClock};
-use rhythm_feed::outlet::Outlet;
-use rhythm_feed::queue::Overflow;
-use rhythm_feed::replay::{Replay, run_replay};
-use rhythm_feed::sender::Feeder;
+use rhythm_feed::send::outlet::Outlet;
+use rhythm_feed::send::queue::Overflow;
+use rhythm_feed::send::sender::SenderThread;
+use rhythm_feed::source::csv::{Playback, run_playback};
 use rhythm_io::Demo;
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
@@ -30,17 +30,17 @@ fn every_row_is_sent_in_order_with_its_values_and_time() {
         want.push((t, row));
     }
     std::fs::write(&path, text).unwrap();
-    let replay = Replay::new(Demo::read(&path).unwrap(), 1.0, false).unwrap();
+    let playback = Playback::new(Demo::read(&path).unwrap(), 1.0, false).unwrap();
 
     let rx = Receiver::new();
     let clock = ManualClock::new();
     clock.advance(Duration::from_secs(100));
     let got = std::thread::scope(|s| {
         let got = s.spawn(|| rx.take(rows));
-        let (queue, feeder) = Feeder::start(&rx.config(Overflow::Block)).unwrap();
+        let (queue, feeder) = SenderThread::start(&rx.config(Overflow::Block)).unwrap();
         let stop = AtomicBool::new(false);
         let mut out = Outlet::new(2, &queue, feeder.counters(), &stop);
-        run_replay(&replay, &mut out, &clock).unwrap();
+        run_playback(&playback, &mut out, &clock).unwrap();
         drop(queue);
         let stats = feeder.finish();
         assert_eq!(
@@ -49,7 +49,7 @@ fn every_row_is_sent_in_order_with_its_values_and_time() {
         );
         got.join().unwrap()
     });
-    // The last row's deadline is start + its replay time: the replay waited on the clock.
+    // The last row's deadline is start + its playback time: the playback waited on the clock.
     let span = want[rows - 1].0 - want[0].0;
     assert_eq!(
         clock.now(),
@@ -74,15 +74,15 @@ fn every_row_is_sent_in_order_with_its_values_and_time() {
 #[test]
 fn speed_scales_the_deadlines_and_the_times() {
     let demo = Demo::parse("t,x\n0,1\n0.5,2\n1,3\n", std::path::Path::new("d.csv")).unwrap();
-    let replay = Replay::new(demo, 4.0, false).unwrap();
+    let playback = Playback::new(demo, 4.0, false).unwrap();
     let rx = Receiver::new();
     let clock = ManualClock::new();
     let got = std::thread::scope(|s| {
         let got = s.spawn(|| rx.take(3));
-        let (queue, feeder) = Feeder::start(&rx.config(Overflow::Block)).unwrap();
+        let (queue, feeder) = SenderThread::start(&rx.config(Overflow::Block)).unwrap();
         let stop = AtomicBool::new(false);
-        run_replay(
-            &replay,
+        run_playback(
+            &playback,
             &mut Outlet::new(1, &queue, feeder.counters(), &stop),
             &clock,
         )

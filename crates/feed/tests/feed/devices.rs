@@ -1,7 +1,7 @@
 //! Finding devices and explaining failures, on fake /dev/input directories (this machine may
 //! have none at all).
 
-use rhythm_feed::device::{
+use rhythm_feed::source::evdev::{
     Capabilities, DeviceError, Fit, WIIMOTE_ACCEL_NAME, WIIMOTE_IR_NAME, classify,
     explain_open_error, find_mouse, find_wiimote, list,
 };

@@ -1,7 +1,7 @@
 //! The evdev-event-to-sample mappings on synthetic event sequences: no device needed.
 
 use evdev::{AbsoluteAxisCode as Abs, KeyCode, RelativeAxisCode as Rel};
-use rhythm_feed::event::{DeviceEvent as E, Mapper, MouseMapper, Part, WiimoteMapper};
+use rhythm_feed::parse::event::{DeviceEvent as E, Mapper, MouseMapper, Part, WiimoteMapper};
 
 fn read(m: &impl Mapper) -> (Vec<f64>, u8) {
     let mut out = [f64::NAN; 8];
@@ -135,7 +135,7 @@ fn evdev_input_events_convert_with_their_fields() {
     );
     let now = evdev::InputEvent::new_now(evdev::EventType::RELATIVE.0, Rel::REL_X.0, 1);
     let e = E::from(now);
-    let wall = rhythm_feed::event::system_ns(std::time::SystemTime::now());
+    let wall = rhythm_feed::parse::event::system_ns(std::time::SystemTime::now());
     assert!(
         e.time_ns <= wall && wall - e.time_ns < 60_000_000_000,
         "{} vs {wall}",

@@ -2,12 +2,12 @@
 
 use crate::support::Receiver;
 use rhythm_feed::clock::{Clock, ManualClock};
-use rhythm_feed::limit::RateLimiter;
-use rhythm_feed::queue::{self, Overflow};
-use rhythm_feed::record::CsvRecorder;
-use rhythm_feed::sender::{Feeder, run_sender};
-use rhythm_feed::sink::UdpSink;
-use rhythm_feed::stats::Counters;
+use rhythm_feed::send::limit::RateLimiter;
+use rhythm_feed::send::queue::{self, Overflow};
+use rhythm_feed::send::record::CsvRecorder;
+use rhythm_feed::send::sender::{SenderThread, run_sender};
+use rhythm_feed::send::sink::UdpSink;
+use rhythm_feed::send::stats::Counters;
 use rhythm_wire::InputSample;
 use std::sync::Arc;
 use std::time::Duration;
@@ -106,7 +106,7 @@ fn what_is_sent_is_recorded_as_a_demonstration() {
     let path = dir.path().join("rec.csv");
     let recorder = CsvRecorder::create(&path, &["x", "y"]).unwrap();
     let (producer, feeder) =
-        Feeder::start_recording(&rx.config(Overflow::Block), Some(recorder)).unwrap();
+        SenderThread::start_recording(&rx.config(Overflow::Block), Some(recorder)).unwrap();
     for seq in 1..=20 {
         producer.push(sample(seq)).unwrap();
     }

@@ -2,11 +2,11 @@
 
 use crate::support::Receiver;
 use rhythm_feed::clock::{Clock, ManualClock, MonotonicClock};
-use rhythm_feed::line::LineFormat;
-use rhythm_feed::lines::{LinesOptions, REPORT_BURST, feed_lines};
-use rhythm_feed::outlet::Outlet;
-use rhythm_feed::queue::Overflow;
-use rhythm_feed::sender::Feeder;
+use rhythm_feed::parse::line::LineFormat;
+use rhythm_feed::send::outlet::Outlet;
+use rhythm_feed::send::queue::Overflow;
+use rhythm_feed::send::sender::SenderThread;
+use rhythm_feed::source::stdin::{LinesOptions, REPORT_BURST, feed_lines};
 use std::io::{BufReader, Write};
 use std::sync::atomic::AtomicBool;
 
@@ -15,7 +15,7 @@ fn feed(
     text: impl Into<Vec<u8>>,
     format: LineFormat,
     rx: &Receiver,
-) -> (rhythm_feed::stats::Stats, String) {
+) -> (rhythm_feed::send::stats::Stats, String) {
     feed_on(text, format, rx, &MonotonicClock::new())
 }
 
@@ -25,11 +25,11 @@ fn feed_on(
     format: LineFormat,
     rx: &Receiver,
     clock: &impl Clock,
-) -> (rhythm_feed::stats::Stats, String) {
+) -> (rhythm_feed::send::stats::Stats, String) {
     let text = text.into();
     let (reader, mut writer) = std::io::pipe().unwrap();
     let writer_thread = std::thread::spawn(move || writer.write_all(&text).unwrap());
-    let (queue, feeder) = Feeder::start(&rx.config(Overflow::Block)).unwrap();
+    let (queue, feeder) = SenderThread::start(&rx.config(Overflow::Block)).unwrap();
     let stop = AtomicBool::new(false);
     let mut diag = Vec::new();
     {

@@ -1,7 +1,7 @@
 //! A loopback receiver that decodes every datagram it gets.
 
-use rhythm_feed::queue::Overflow;
-use rhythm_feed::sender::SendConfig;
+use rhythm_feed::send::queue::Overflow;
+use rhythm_feed::send::sender::SendConfig;
 use rhythm_wire::{InputSample, MAX_DATAGRAM, Message};
 use std::net::{SocketAddr, UdpSocket};
 use std::time::Duration;

@@ -3,12 +3,12 @@
 
 use crate::support::Receiver;
 use rhythm_feed::clock::{Clock, ManualClock};
-use rhythm_feed::outlet::Outlet;
-use rhythm_feed::queue::Overflow;
-use rhythm_feed::sender::Feeder;
-use rhythm_feed::synth::{HandMotion, HandParams, Shape, Synth};
-use rhythm_feed::synth_feed::{run_synth, sample_count, write_csv};
+use rhythm_feed::send::outlet::Outlet;
+use rhythm_feed::send::queue::Overflow;
+use rhythm_feed::send::sender::SenderThread;
+use rhythm_feed::source::synth::{run_synth, sample_count, write_csv};
 use rhythm_io::Demo;
+use rhythm_signals::{HandMotion, HandParams, Shape, Synth};
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
@@ -24,7 +24,7 @@ fn synth_samples_are_the_generator_at_k_over_rate() {
     assert_eq!(n, 200);
     let got = std::thread::scope(|s| {
         let got = s.spawn(|| rx.take(n));
-        let (queue, feeder) = Feeder::start(&rx.config(Overflow::DropOldest)).unwrap();
+        let (queue, feeder) = SenderThread::start(&rx.config(Overflow::DropOldest)).unwrap();
         let stop = AtomicBool::new(false);
         run_synth(
             &synth,

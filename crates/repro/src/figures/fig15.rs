@@ -6,10 +6,10 @@ use super::{PAPER, ROBUST, num, reference, relative_error, slice};
 use crate::measure::{mean, peak, spectrum, within};
 use crate::run::{Run, learn};
 use crate::{Claim, ReproError, Reproduction, paper, robust};
-use rhythm_feed::synth::{HandMotion, HandParams, Shape};
 use rhythm_learner::Learner;
 use rhythm_learner::params::ClockMode;
 use rhythm_plot::figure::{Axis, Color, Figure, Line, Panel, Series};
+use rhythm_signals::{HandMotion, HandParams, Shape};
 use std::f64::consts::TAU;
 
 const SECONDS: f64 = 30.0;

@@ -6,11 +6,11 @@
 use super::num;
 use crate::run::{Run, learn};
 use crate::{Claim, ReproError, Reproduction, paper, robust};
-use rhythm_feed::synth::{HandMotion, HandParams, Shape};
 use rhythm_learner::params::ClockMode;
 use rhythm_learner::recognize::{Compare, similarity};
 use rhythm_learner::{Learner, LearnerParams, Primitive};
 use rhythm_plot::figure::{Color, Figure, Heatmap, Line, Panel, Series};
+use rhythm_signals::{HandMotion, HandParams, Shape};
 
 const SECONDS: f64 = 20.0;
 const REPEATS: u64 = 5;

@@ -1,8 +1,8 @@
 //! The hand-like shapes are learned by the default learner: after 40 s of a wandering hand (tempo
 //! ±5 %, size ±10 %, noise), the replayed shape is the shape, whatever the wander.
 
-use rhythm_feed::synth::{HandMotion, HandParams, Shape};
 use rhythm_learner::{Learner, LearnerParams, Mode};
+use rhythm_signals::{HandMotion, HandParams, Shape};
 use std::f64::consts::TAU;
 
 /// RMS distance between one replayed period and the exact shape, at the best phase shift and

@@ -1,10 +1,10 @@
 //! The hand-like shapes are what they are meant to be for the learner: noisy, jittered repeats
 //! of one shape are recognised among the others by their learned weights (Sect. 5.5).
 
-use rhythm_feed::synth::{HandMotion, HandParams, Shape};
 use rhythm_learner::params::{CanonicalKind, ClockMode};
 use rhythm_learner::recognize::{Compare, similarity};
 use rhythm_learner::{Learner, LearnerParams, Primitive};
+use rhythm_signals::{HandMotion, HandParams, Shape};
 
 /// Learns 20 s of `shape` (seed `seed`) at 100 Hz with canonical system `system` (`fixed`: at the
 /// known frequency).

@@ -1,16 +1,16 @@
 //! The survey of the shipped default, for anyone to rerun: real recordings (when a directory of
 //! them is there), hand-like movements and the paper's signals, one table.
 //!
-//! `cargo test --release -p rhythm-feed --test feed survey -- --ignored --nocapture`, with the
+//! `cargo test --release -p rhythm-signals --test signals survey -- --ignored --nocapture`, with the
 //! recordings in `$RHYTHM_REAL_DIR` or `../../../shared/data/real` (CSV files `t,x,...` as
 //! `rhythm learn` reads them). A real recording's rate is estimated independently, offline, from
 //! the whole of its last 20 s: its cycles, counted as crossings with hysteresis, over their time.
 
 use crate::learned::{learned, replay_shape_error};
-use rhythm_feed::synth::{HandParams, Shape};
 use rhythm_io::Demo;
 use rhythm_learner::signals::Signal;
 use rhythm_learner::{Learner, LearnerParams, Mode};
+use rhythm_signals::{HandParams, Shape};
 use std::f64::consts::TAU;
 use std::path::PathBuf;
 

@@ -52,6 +52,7 @@ use std::thread::JoinHandle;
 use std::time::{Duration, SystemTime};
 
 use rhythm_robot::RobotModel;
+use rhythm_rt::LogLimit;
 use rhythm_wire::{
     Command, Control, ControlKey, Datagram, DecodeError, ErrorCategory, FaultFlags, IpNet,
     JointState, JointTargets, MAX_DATAGRAM, Message, Mode, ReplayGuard, Reply, ReplyCode,
@@ -176,37 +177,29 @@ fn unix_us() -> u64 {
         .map_or(0, |d| u64::try_from(d.as_micros()).unwrap_or(u64::MAX))
 }
 
-/// At most one log line per second per kind of event.
-#[derive(Debug, Clone, Copy, Default)]
-struct RateLimit {
-    last: Option<Duration>,
-    suppressed: u64,
+/// At most one log line per second per kind of event, on the simulation's clock.
+#[derive(Debug)]
+struct Logs {
+    rejected: LogLimit<Duration>,
+    wrong_peer: LogLimit<Duration>,
+    control: LogLimit<Duration>,
+    send: LogLimit<Duration>,
+    pause: LogLimit<Duration>,
+    clamp: LogLimit<Duration>,
 }
 
-impl RateLimit {
-    /// Whether to log now; if so, how many were suppressed since the last line.
-    fn allow(&mut self, now: Duration) -> Option<u64> {
-        match self.last {
-            Some(last) if now.saturating_sub(last) < Duration::from_secs(1) => {
-                self.suppressed += 1;
-                None
-            }
-            _ => {
-                self.last = Some(now);
-                Some(std::mem::take(&mut self.suppressed))
-            }
+impl Default for Logs {
+    fn default() -> Self {
+        let second = || LogLimit::new(Duration::from_secs(1));
+        Self {
+            rejected: second(),
+            wrong_peer: second(),
+            control: second(),
+            send: second(),
+            pause: second(),
+            clamp: second(),
         }
     }
-}
-
-#[derive(Debug, Default)]
-struct Logs {
-    rejected: RateLimit,
-    wrong_peer: RateLimit,
-    control: RateLimit,
-    send: RateLimit,
-    pause: RateLimit,
-    clamp: RateLimit,
 }
 
 /// The runtime's own counts.
@@ -762,14 +755,5 @@ mod tests {
         assert_eq!(p.lost(), 301 * MS);
         assert_eq!(p.deadline(now), d + 501 * MS);
         assert_eq!(p.plan(p.deadline(now), now).steps, 1);
-    }
-
-    #[test]
-    fn rate_limit_allows_one_line_a_second_and_counts_the_rest() {
-        let mut r = RateLimit::default();
-        assert_eq!(r.allow(Duration::from_millis(0)), Some(0));
-        assert_eq!(r.allow(Duration::from_millis(10)), None);
-        assert_eq!(r.allow(Duration::from_millis(999)), None);
-        assert_eq!(r.allow(Duration::from_millis(1000)), Some(2));
     }
 }

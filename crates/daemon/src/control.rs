@@ -5,6 +5,7 @@
 use std::net::SocketAddr;
 use std::time::{Duration, Instant, SystemTime};
 
+use rhythm_rt::LogLimit;
 use rhythm_wire::{Control, ControlKey, DecodeError, ReplayGuard, ReplyText};
 
 use crate::config::IpNet;
@@ -22,39 +23,6 @@ pub enum Refusal {
     Replayed(rhythm_wire::Replayed),
 }
 
-/// At most one log line per interval; counts what it held back.
-#[derive(Debug, Clone)]
-pub struct RateLimit {
-    interval: Duration,
-    last: Option<Instant>,
-    suppressed: u64,
-}
-
-impl RateLimit {
-    /// One line per `interval`.
-    pub fn new(interval: Duration) -> Self {
-        Self {
-            interval,
-            last: None,
-            suppressed: 0,
-        }
-    }
-
-    /// `Some(n)` if a line may be logged now, `n` being how many were held back since the last.
-    pub fn allow(&mut self, now: Instant) -> Option<u64> {
-        match self.last {
-            Some(t) if now.duration_since(t) < self.interval => {
-                self.suppressed += 1;
-                None
-            }
-            _ => {
-                self.last = Some(now);
-                Some(std::mem::take(&mut self.suppressed))
-            }
-        }
-    }
-}
-
 /// The gate every control datagram passes.
 #[derive(Debug)]
 pub struct Gate {
@@ -63,7 +31,7 @@ pub struct Gate {
     guard: ReplayGuard,
     /// Counts of the control port.
     pub counters: PortCounters,
-    limits: [RateLimit; 3],
+    limits: [LogLimit; 3],
 }
 
 impl Gate {
@@ -76,7 +44,7 @@ impl Gate {
             key,
             guard: ReplayGuard::after(floor),
             counters: PortCounters::default(),
-            limits: std::array::from_fn(|_| RateLimit::new(Duration::from_secs(1))),
+            limits: std::array::from_fn(|_| LogLimit::new(Duration::from_secs(1))),
         }
     }
 
@@ -239,13 +207,7 @@ mod tests {
     }
 
     #[test]
-    fn rate_limit_and_reply_text() {
-        let mut r = RateLimit::new(Duration::from_secs(1));
-        let t = Instant::now();
-        assert_eq!(r.allow(t), Some(0));
-        assert_eq!(r.allow(t + Duration::from_millis(10)), None);
-        assert_eq!(r.allow(t + Duration::from_millis(20)), None);
-        assert_eq!(r.allow(t + Duration::from_millis(1100)), Some(2));
+    fn reply_text_keeps_at_most_1400_bytes() {
         let long = "é".repeat(800);
         let text = reply_text(&long);
         assert_eq!(text.len(), 1400);

@@ -24,13 +24,14 @@ use tokio::sync::Notify;
 
 use crate::channels::Channels;
 use crate::config::{ConfigError, DaemonConfig};
-use crate::control::{Gate, RateLimit, read_key, reply_text};
+use crate::control::{Gate, read_key, reply_text};
 use crate::controller::{Controller, ControllerError, Settings, check_learner};
 use crate::live::{Live, LiveError};
 use crate::record::{RecordError, Sinks};
 use crate::runtime::{self, LoopCommand, LoopEvent, LoopShell, Purpose, ShellParts, Timing};
 use crate::snapshot::Snapshot;
 use crate::watch::Watch;
+use rhythm_rt::LogLimit;
 
 /// The checkpoint's file name in the store.
 pub const CHECKPOINT: &str = "checkpoint.json";
@@ -431,7 +432,7 @@ impl Daemon {
             stopping: false,
             final_status: None,
             watch: Watch::new(config.dof_names(), addrs.joint_state),
-            write_errors: RateLimit::new(Duration::from_secs(10)),
+            write_errors: LogLimit::new(Duration::from_secs(10)),
             handle_signals: options.handle_signals,
             robot_control: match config.robot.control.trim() {
                 // A joint server given after binding (`set_robot`) serves control there too.
@@ -572,7 +573,7 @@ struct Supervisor {
     stopping: bool,
     final_status: Option<String>,
     watch: Watch,
-    write_errors: RateLimit,
+    write_errors: LogLimit,
     handle_signals: bool,
     /// Where ResetFault is forwarded, and its key.
     robot_control: SocketAddr,

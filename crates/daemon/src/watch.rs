@@ -7,9 +7,9 @@
 use std::net::SocketAddr;
 use std::time::{Duration, Instant};
 
-use crate::control::RateLimit;
 use crate::controller::{Counters, LinkState};
 use crate::status::{LoopReport, PortCounters, fault_names, status_names};
+use rhythm_rt::LogLimit;
 
 /// One line per condition per this interval at most.
 const INTERVAL: Duration = Duration::from_secs(10);
@@ -22,10 +22,10 @@ pub struct Watch {
     link: LinkState,
     faults: u32,
     ports: Option<(PortCounters, PortCounters)>,
-    ports_limit: RateLimit,
+    ports_limit: LogLimit,
     learner: Counters,
-    learner_limit: RateLimit,
-    waiting_limit: RateLimit,
+    learner_limit: LogLimit,
+    waiting_limit: LogLimit,
 }
 
 impl Watch {
@@ -37,10 +37,10 @@ impl Watch {
             link: LinkState::Waiting,
             faults: 0,
             ports: None,
-            ports_limit: RateLimit::new(INTERVAL),
+            ports_limit: LogLimit::new(INTERVAL),
             learner: Counters::default(),
-            learner_limit: RateLimit::new(INTERVAL),
-            waiting_limit: RateLimit::new(INTERVAL),
+            learner_limit: LogLimit::new(INTERVAL),
+            waiting_limit: LogLimit::new(INTERVAL),
         }
     }
 

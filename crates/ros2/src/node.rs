@@ -427,7 +427,7 @@ fn subscribe(
         }
     };
     let mut events = Events::with_capacity(8);
-    let mut mode_log = rhythm_daemon::control::RateLimit::new(Duration::from_secs(1));
+    let mut mode_log = rhythm_rt::LogLimit::new(Duration::from_secs(1));
     while !stop.load(Ordering::Relaxed) {
         if poll
             .poll(&mut events, Some(Duration::from_millis(100)))

@@ -8,6 +8,8 @@
 //!   calling thread, asked for once with a [`Request`]; with `require` a refusal is an error.
 //! * [`signal`]: SIGINT and SIGTERM as a flag (signal-hook); a second one ends the process.
 //! * [`net`]: kernel receive timestamps on UDP sockets and an allocation-free `recvmsg`.
+//! * [`log_limit`]: the [`LogLimit`] every loop's diagnostics go through, so a flood of bad input
+//!   cannot flood the log.
 //! * `alloc` (feature `count-allocations`, for `rhythm-testkit`): the counting global
 //!   allocator of the allocation tests.
 //!
@@ -17,10 +19,12 @@
 #[cfg(feature = "count-allocations")]
 pub mod alloc;
 pub mod clock;
+pub mod log_limit;
 pub mod net;
 pub mod sched;
 pub mod signal;
 pub mod time;
 
 pub use clock::{Clock, ManualClock, MonotonicClock};
+pub use log_limit::LogLimit;
 pub use sched::{Granted, RealtimeRefused, Request};

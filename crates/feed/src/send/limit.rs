@@ -1,5 +1,5 @@
-//! Rate limits on an injected timeline: [`RateLimiter`] paces datagrams, [`ReportLimiter`] keeps a
-//! flood of bad input from flooding the terminal. Both are pure: the caller passes the time.
+//! [`RateLimiter`]: the sending rate limit on an injected timeline, pure (the caller passes the
+//! time). Diagnostics are limited by `rhythm_rt::LogLimit`.
 
 use std::time::Duration;
 
@@ -55,61 +55,6 @@ impl RateLimiter {
         let earliest = now.max(self.tat.saturating_sub(self.tolerance));
         self.tat = self.tat.max(earliest) + self.interval;
         earliest
-    }
-}
-
-/// What to do with one diagnostic.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Report {
-    /// Show it; `suppressed` were held back since the last one shown.
-    Show {
-        /// Diagnostics suppressed since the last one shown.
-        suppressed: u64,
-    },
-    /// Hold it back (it is counted).
-    Suppress,
-}
-
-/// The first `burst` diagnostics are shown, then at most one per `interval`; the one shown after
-/// a quiet spell says how many were held back.
-#[derive(Debug, Clone)]
-pub struct ReportLimiter {
-    burst: u32,
-    interval: Duration,
-    shown: u32,
-    next: Duration,
-    suppressed: u64,
-}
-
-impl ReportLimiter {
-    /// Shows `burst` at once, then one per `interval`.
-    pub fn new(burst: u32, interval: Duration) -> Self {
-        Self {
-            burst,
-            interval,
-            shown: 0,
-            next: Duration::ZERO,
-            suppressed: 0,
-        }
-    }
-
-    /// Decides about a diagnostic raised at `now`.
-    pub fn check(&mut self, now: Duration) -> Report {
-        if self.shown < self.burst || now >= self.next {
-            self.shown = self.shown.saturating_add(1);
-            self.next = now + self.interval;
-            Report::Show {
-                suppressed: std::mem::take(&mut self.suppressed),
-            }
-        } else {
-            self.suppressed += 1;
-            Report::Suppress
-        }
-    }
-
-    /// Diagnostics held back since the last one shown.
-    pub fn pending(&self) -> u64 {
-        self.suppressed
     }
 }
 
@@ -186,21 +131,5 @@ mod tests {
             assert!(RateLimiter::new(rate, 1).is_err(), "{rate}");
         }
         assert_eq!(RateLimiter::new(1.0, 0).unwrap_err(), LimitError::Burst);
-    }
-
-    #[test]
-    fn reports_burst_then_one_per_interval_with_the_count_held_back() {
-        let mut limit = ReportLimiter::new(3, Duration::from_secs(1));
-        let mut shown = Vec::new();
-        // Reports 10 ms apart: 3 at once; the next one a second after the third, at 1.02 s.
-        for k in 0..=102u32 {
-            if let Report::Show { suppressed } = limit.check(k * 10 * MS) {
-                shown.push((k, suppressed));
-            }
-        }
-        assert_eq!(shown, vec![(0, 0), (1, 0), (2, 0), (102, 99)]);
-        assert_eq!(limit.pending(), 0);
-        assert_eq!(limit.check(Duration::from_millis(1500)), Report::Suppress);
-        assert_eq!(limit.pending(), 1);
     }
 }

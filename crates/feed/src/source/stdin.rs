@@ -3,8 +3,8 @@
 
 use crate::clock::{Clock, as_nanos};
 use crate::parse::line::{LineError, LineFormat, LineParser, Malformed};
-use crate::send::limit::{Report, ReportLimiter};
 use crate::send::outlet::{Outlet, PushError};
+use rhythm_rt::LogLimit;
 use std::io::{self, BufRead, Write};
 use std::time::Duration;
 
@@ -60,7 +60,7 @@ pub fn feed_lines<R: BufRead, C: Clock>(
     diag: &mut dyn Write,
 ) -> Result<(), LinesError> {
     let mut parser = LineParser::new(options.format).map_err(LinesError::Format)?;
-    let mut reports = ReportLimiter::new(REPORT_BURST, REPORT_INTERVAL);
+    let mut reports = LogLimit::new(REPORT_INTERVAL).with_burst(REPORT_BURST);
     let mut buf = Vec::with_capacity(256);
     let mut line_no = 0u64;
     let read_error = |source| LinesError::Read {
@@ -90,7 +90,7 @@ pub fn feed_lines<R: BufRead, C: Clock>(
             }
             Err(error) => {
                 out.counters().malformed(line_no);
-                if let Report::Show { suppressed } = reports.check(clock.now()) {
+                if let Some(suppressed) = reports.allow(clock.now()) {
                     let m = Malformed {
                         input: &options.input,
                         line: line_no,

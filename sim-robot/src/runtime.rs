@@ -37,7 +37,7 @@
 //! dropped. States go to `state_to` if set, else to `peer` if its port is set, else to the
 //! sender followed. Commands are accepted only from `control_allow` (loopback by default;
 //! refused sources are counted as `control_source`), and if a key is set only signed commands
-//! whose counter passes the per-sender [`ReplayGuard`], started at the start time in µs since
+//! whose counter passes the per-sender [`CounterGuard`], started at the start time in µs since
 //! the UNIX epoch (so that commands captured before a restart are refused too), on the wall
 //! clock in the same unit; refused commands get no reply. The simulator serves `Status`,
 //! `ResetFault`, `Push` and `Shutdown`, and answers the
@@ -54,9 +54,8 @@ use std::time::{Duration, SystemTime};
 use rhythm_robot::RobotModel;
 use rhythm_rt::LogLimit;
 use rhythm_wire::{
-    Command, Control, ControlKey, Datagram, DecodeError, ErrorCategory, FaultFlags, IpNet,
-    JointState, JointTargets, MAX_DATAGRAM, Message, Mode, ReplayGuard, Reply, ReplyCode,
-    ReplyText,
+    Command, Control, ControlKey, CounterGuard, Datagram, DecodeError, ErrorCategory, FaultFlags,
+    IpNet, JointState, JointTargets, MAX_DATAGRAM, Message, Mode, Reply, ReplyCode, ReplyText,
 };
 use tracing::{info, warn};
 
@@ -224,7 +223,7 @@ pub struct Runtime<C: Clock = MonotonicClock> {
     push_schedule: PushSchedule,
     key: Option<ControlKey>,
     control_allow: Vec<IpNet>,
-    replay: ReplayGuard,
+    counters_seen: CounterGuard,
     state_to: Option<SocketAddr>,
     senders: Senders,
     /// The sender of the last target delivered to the simulator.
@@ -260,10 +259,10 @@ impl<C: Clock + Send + 'static> Runtime<C> {
         let sim = Simulator::new(model, config.sim_params())?;
         let key = config.control_key()?;
         let control_allow = config.control_allow()?;
-        let replay = if key.is_some() {
-            ReplayGuard::after(unix_us())
+        let counters_seen = if key.is_some() {
+            CounterGuard::after(unix_us())
         } else {
-            ReplayGuard::new()
+            CounterGuard::new()
         };
         let peer = config.network.peer;
         let state_to = config.state_to()?.or((peer.port() != 0).then_some(peer));
@@ -288,7 +287,7 @@ impl<C: Clock + Send + 'static> Runtime<C> {
             sim,
             key,
             control_allow,
-            replay,
+            counters_seen,
             state_to,
             senders: Senders::new(
                 peer,
@@ -569,7 +568,7 @@ impl<C: Clock + Send + 'static> Runtime<C> {
             return;
         }
         if self.key.is_some()
-            && let Err(e) = self.replay.accept(src, control.counter, unix_us())
+            && let Err(e) = self.counters_seen.accept(src, control.counter, unix_us())
         {
             self.counts.rejected.control += 1;
             if let Some(suppressed) = self.logs.control.allow(wake) {

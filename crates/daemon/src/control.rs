@@ -6,7 +6,7 @@ use std::net::SocketAddr;
 use std::time::{Duration, Instant, SystemTime};
 
 use rhythm_rt::LogLimit;
-use rhythm_wire::{Control, ControlKey, DecodeError, ReplayGuard, ReplyText};
+use rhythm_wire::{Control, ControlKey, CounterGuard, DecodeError, ReplyText};
 
 use crate::config::IpNet;
 use crate::status::PortCounters;
@@ -20,7 +20,7 @@ pub enum Refusal {
     Decode(DecodeError),
     /// Its counter is not greater than the last accepted from its sender (a replay), or too
     /// far ahead of the daemon's clock.
-    Replayed(rhythm_wire::Replayed),
+    StaleCounter(rhythm_wire::StaleCounter),
 }
 
 /// The gate every control datagram passes.
@@ -28,7 +28,7 @@ pub enum Refusal {
 pub struct Gate {
     allow: Vec<IpNet>,
     key: Option<ControlKey>,
-    guard: ReplayGuard,
+    guard: CounterGuard,
     /// Counts of the control port.
     pub counters: PortCounters,
     limits: [LogLimit; 3],
@@ -42,7 +42,7 @@ impl Gate {
         Self {
             allow,
             key,
-            guard: ReplayGuard::after(floor),
+            guard: CounterGuard::after(floor),
             counters: PortCounters::default(),
             limits: std::array::from_fn(|_| LogLimit::new(Duration::from_secs(1))),
         }
@@ -77,7 +77,7 @@ impl Gate {
                 self.counters.refuse(&e);
                 1
             }
-            Refusal::Replayed { .. } => {
+            Refusal::StaleCounter { .. } => {
                 self.counters.replayed += 1;
                 2
             }
@@ -86,10 +86,10 @@ impl Gate {
             let why = match &refusal {
                 Refusal::Source => "sender not on daemon.control.allow".to_owned(),
                 Refusal::Decode(e) => e.to_string(),
-                Refusal::Replayed(rhythm_wire::Replayed::NotGreater { counter, last }) => {
+                Refusal::StaleCounter(rhythm_wire::StaleCounter::NotGreater { counter, last }) => {
                     format!("replayed: counter {counter} is not above the last accepted {last}")
                 }
-                Refusal::Replayed(r) => r.to_string(),
+                Refusal::StaleCounter(r) => r.to_string(),
             };
             tracing::warn!(%from, held_back, "control datagram refused: {why}");
         }
@@ -107,7 +107,7 @@ impl Gate {
                 .map_or(0, |d| u64::try_from(d.as_micros()).unwrap_or(u64::MAX));
             self.guard
                 .accept(from, control.counter, now_us)
-                .map_err(Refusal::Replayed)?;
+                .map_err(Refusal::StaleCounter)?;
         }
         Ok(control)
     }
@@ -166,13 +166,13 @@ mod tests {
         ));
         assert!(matches!(
             gate.admit(&datagram(500, Some(&key)), local, now),
-            Err(Refusal::Replayed { .. })
+            Err(Refusal::StaleCounter { .. })
         ));
         let good = datagram(2_000, Some(&key));
         assert!(gate.admit(&good, local, now).is_ok());
         assert!(matches!(
             gate.admit(&good, local, now),
-            Err(Refusal::Replayed { .. })
+            Err(Refusal::StaleCounter { .. })
         ));
         assert!(matches!(
             gate.admit(b"RHYM junk", local, now),

@@ -9,7 +9,7 @@ use crate::error::{Field, ValueError};
 use crate::text::Name;
 use crate::{JOINTS, NAME_CAPACITY, check};
 
-/// A command with the counter that orders it; see [`ReplayGuard`](crate::ReplayGuard).
+/// A command with the counter that orders it; see [`CounterGuard`](crate::CounterGuard).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Control {
     /// Strictly increasing per sender: a receiver drops a counter that is not greater than the

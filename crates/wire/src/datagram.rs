@@ -188,7 +188,7 @@ impl Control {
     /// With a key, only a datagram signed with that key is accepted ([`DecodeError::MissingTag`],
     /// [`DecodeError::BadTag`]), and the tag is checked before any value. Without a key,
     /// authentication is off: unsigned and signed datagrams are both accepted and a tag is not
-    /// checked. Replay protection is the receiver's: see [`ReplayGuard`](crate::ReplayGuard).
+    /// checked. Replay protection is the receiver's: see [`CounterGuard`](crate::CounterGuard).
     pub fn decode(bytes: &[u8], key: Option<&ControlKey>) -> Result<Self, DecodeError> {
         let frame = frame::read_frame(bytes, Kind::Control)?;
         match (key, frame.tag) {

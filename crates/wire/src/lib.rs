@@ -23,7 +23,7 @@
 //!   nothing, so a real-time loop can send without touching the heap. It runs the same checks as
 //!   decoding, so nothing invalid leaves a sender.
 //! * Control datagrams can be signed with HMAC-SHA256 ([`ControlKey`]); a receiver with a key
-//!   accepts only correctly signed ones, and [`ReplayGuard`] rejects replayed counters per sender;
+//!   accepts only correctly signed ones, and [`CounterGuard`] rejects replayed counters per sender;
 //!   [`IpNet`] is an allowlist's network.
 //!
 //! ```
@@ -46,6 +46,7 @@ mod auth;
 mod check;
 mod codec;
 mod control;
+mod counter_guard;
 mod datagram;
 mod error;
 mod flags;
@@ -54,12 +55,12 @@ mod input;
 mod joints;
 mod kind;
 mod net;
-mod replay;
 mod reply;
 mod text;
 
 pub use auth::{ControlKey, KeyError};
 pub use control::{Command, Control, Mode, Modulation, Push, UnknownMode};
+pub use counter_guard::{CounterGuard, MAX_AHEAD_US, SENDERS, StaleCounter};
 pub use datagram::{Datagram, Message};
 pub use error::{DecodeError, EncodeError, ErrorCategory, Field, TextError, ValueError};
 pub use flags::{FaultFlags, StatusFlags};
@@ -68,7 +69,6 @@ pub use input::InputSample;
 pub use joints::{JointState, JointTargets};
 pub use kind::Kind;
 pub use net::IpNet;
-pub use replay::{MAX_AHEAD_US, ReplayGuard, Replayed, SENDERS};
 pub use reply::{Reply, ReplyCode, ReplyText};
 pub use text::{FixedStr, Name};
 

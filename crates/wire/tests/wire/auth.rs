@@ -1,7 +1,7 @@
 //! Signed control datagrams: who may command, and what a receiver with a key accepts.
 
 use hmac::{Hmac, Mac};
-use rhythm_wire::{Control, DecodeError, Kind, MAX_DATAGRAM, ReplayGuard, Replayed};
+use rhythm_wire::{Control, CounterGuard, DecodeError, Kind, MAX_DATAGRAM, StaleCounter};
 use sha2::Sha256;
 
 use crate::fixtures;
@@ -86,7 +86,7 @@ fn the_signature_is_checked_before_the_values() {
 #[test]
 fn a_receiver_drops_replayed_counters() {
     let key = fixtures::key();
-    let mut guard = ReplayGuard::new();
+    let mut guard = CounterGuard::new();
     let sender = std::net::SocketAddr::from(([127, 0, 0, 1], 5000));
     let now = 1_700_000_000_000_000;
     let mut buf = [0u8; MAX_DATAGRAM];
@@ -100,7 +100,7 @@ fn a_receiver_drops_replayed_counters() {
         let received = Control::decode(&buf[..n], Some(&key)).unwrap();
         match guard.accept(sender, received.counter, now) {
             Ok(()) => accepted.push(counter),
-            Err(Replayed::NotGreater { counter: c, last }) => assert!(c <= last),
+            Err(StaleCounter::NotGreater { counter: c, last }) => assert!(c <= last),
             Err(e) => panic!("{e}"),
         }
     }

@@ -1,4 +1,4 @@
-//! [`ReplayGuard`]: accepts each sender's control counters at most once, in increasing order, and
+//! [`CounterGuard`]: accepts each sender's control counters at most once, in increasing order, and
 //! none far ahead of the receiver's clock.
 //!
 //! A signature proves who sent a command, not that it is new: a captured signed datagram could
@@ -16,16 +16,16 @@
 
 use core::net::SocketAddr;
 
-/// How many senders a [`ReplayGuard`] remembers.
+/// How many senders a [`CounterGuard`] remembers.
 pub const SENDERS: usize = 16;
 
 /// How far a counter may be ahead of the receiver's clock (µs since the UNIX epoch): 60 s, room
 /// for clocks of different hosts that are not synchronised to the second.
 pub const MAX_AHEAD_US: u64 = 60_000_000;
 
-/// Why [`ReplayGuard::accept`] refused a counter.
+/// Why [`CounterGuard::accept`] refused a counter.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
-pub enum Replayed {
+pub enum StaleCounter {
     /// Not greater than the last counter accepted from this sender (or, for a sender the guard
     /// does not remember, than its floor): a replay, or a sender whose counter went back.
     #[error("control counter {counter} is not greater than the last accepted, {last}")]
@@ -62,19 +62,19 @@ struct Entry {
 /// Feed it only counters of datagrams that passed authentication, or forged datagrams would
 /// fill it.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub struct ReplayGuard {
+pub struct CounterGuard {
     floor: Option<u64>,
     senders: [Option<Entry>; SENDERS],
     accepts: u64,
 }
 
-impl Default for ReplayGuard {
+impl Default for CounterGuard {
     fn default() -> Self {
         Self::new()
     }
 }
 
-impl ReplayGuard {
+impl CounterGuard {
     /// A guard that accepts any first counter from each sender.
     pub const fn new() -> Self {
         Self {
@@ -110,16 +110,16 @@ impl ReplayGuard {
 
     /// Why `counter` from `sender` would be refused at `now_us` (the receiver's clock, µs since
     /// the UNIX epoch), if it would; changes nothing.
-    pub fn check(&self, sender: SocketAddr, counter: u64, now_us: u64) -> Result<(), Replayed> {
+    pub fn check(&self, sender: SocketAddr, counter: u64, now_us: u64) -> Result<(), StaleCounter> {
         if counter > now_us.saturating_add(MAX_AHEAD_US) {
-            return Err(Replayed::Ahead {
+            return Err(StaleCounter::Ahead {
                 counter,
                 now: now_us,
             });
         }
         let last = self.entry(sender).map(|e| e.last).or(self.floor);
         match last {
-            Some(last) if counter <= last => Err(Replayed::NotGreater { counter, last }),
+            Some(last) if counter <= last => Err(StaleCounter::NotGreater { counter, last }),
             _ => Ok(()),
         }
     }
@@ -132,7 +132,7 @@ impl ReplayGuard {
         sender: SocketAddr,
         counter: u64,
         now_us: u64,
-    ) -> Result<(), Replayed> {
+    ) -> Result<(), StaleCounter> {
         self.check(sender, counter, now_us)?;
         self.accepts = self.accepts.wrapping_add(1);
         let used = self.accepts;
@@ -186,13 +186,13 @@ mod tests {
 
     #[test]
     fn accepts_only_strictly_increasing_counters_per_sender() {
-        let mut g = ReplayGuard::new();
+        let mut g = CounterGuard::new();
         let (a, b) = (at(1), at(2));
         assert_eq!(g.last(a), None);
         assert_eq!(g.accept(a, 0, NOW), Ok(()));
         assert_eq!(
             g.accept(a, 0, NOW),
-            Err(Replayed::NotGreater {
+            Err(StaleCounter::NotGreater {
                 counter: 0,
                 last: 0
             })
@@ -200,7 +200,7 @@ mod tests {
         assert_eq!(g.accept(a, 5, NOW), Ok(()));
         assert_eq!(
             g.accept(a, 3, NOW),
-            Err(Replayed::NotGreater {
+            Err(StaleCounter::NotGreater {
                 counter: 3,
                 last: 5
             })
@@ -215,11 +215,11 @@ mod tests {
 
     #[test]
     fn a_counter_far_ahead_of_the_clock_is_refused_and_locks_no_one_out() {
-        let mut g = ReplayGuard::after(NOW - 1_000_000);
+        let mut g = CounterGuard::after(NOW - 1_000_000);
         let a = at(1);
         assert_eq!(
             g.accept(a, u64::MAX, NOW),
-            Err(Replayed::Ahead {
+            Err(StaleCounter::Ahead {
                 counter: u64::MAX,
                 now: NOW
             })
@@ -235,10 +235,10 @@ mod tests {
 
     #[test]
     fn after_sets_a_floor() {
-        let mut g = ReplayGuard::after(100);
+        let mut g = CounterGuard::after(100);
         assert_eq!(
             g.accept(at(1), 100, NOW),
-            Err(Replayed::NotGreater {
+            Err(StaleCounter::NotGreater {
                 counter: 100,
                 last: 100
             })
@@ -248,7 +248,7 @@ mod tests {
 
     #[test]
     fn memory_is_bounded_and_a_forgotten_sender_cannot_be_replayed() {
-        let mut g = ReplayGuard::after(1000);
+        let mut g = CounterGuard::after(1000);
         for port in 0..SENDERS as u16 {
             g.accept(at(port), 2000 + u64::from(port), NOW).unwrap();
         }
@@ -267,7 +267,7 @@ mod tests {
 
     #[test]
     fn refusals_name_both_counters() {
-        let e = Replayed::NotGreater {
+        let e = StaleCounter::NotGreater {
             counter: 3,
             last: 5,
         };
@@ -275,7 +275,7 @@ mod tests {
             e.to_string(),
             "control counter 3 is not greater than the last accepted, 5"
         );
-        let e = Replayed::Ahead { counter: 9, now: 1 };
+        let e = StaleCounter::Ahead { counter: 9, now: 1 };
         assert!(e.to_string().contains("ahead"), "{e}");
     }
 }

@@ -356,13 +356,18 @@ mod tests {
         (j.servo, j.limits)
     }
 
-    #[test]
-    fn coulomb_friction_holds_a_joint_against_a_small_torque_and_never_reverses_it() {
-        let (params, limits) = joint(0);
-        let mut params = params;
+    /// A joint with its position loop off (no P, I or D): only the plant and friction act.
+    fn unpowered(index: usize) -> (ServoParams, JointLimits) {
+        let (mut params, limits) = joint(index);
         params.kp = 0.0;
         params.ki = 0.0;
         params.kd = 0.0;
+        (params, limits)
+    }
+
+    #[test]
+    fn coulomb_friction_holds_a_joint_against_a_small_torque_and_never_reverses_it() {
+        let (params, limits) = unpowered(0);
         let mut s = JointServo::new(params, &limits, HardStops::around(&limits, 0.0), 0.5);
         let load = Load {
             inertia: 2e-3,
@@ -392,11 +397,7 @@ mod tests {
 
     #[test]
     fn a_stop_is_inelastic_and_counts_one_hit_per_contact() {
-        let (params, limits) = joint(3);
-        let mut p = params;
-        p.kp = 0.0;
-        p.ki = 0.0;
-        p.kd = 0.0;
+        let (p, limits) = unpowered(3);
         let stops = HardStops::around(&limits, 0.0);
         let mut s = JointServo::new(p, &limits, stops, 0.0);
         let push = Load {

@@ -399,20 +399,26 @@ fn figure8_drift(mode: ClockMode) -> (Vec<f64>, Learner) {
         let y = 0.5 * (2.0 * TAU * t).sin() + noise.sample(&mut rng);
         l.step(Some(&[x, y])).unwrap();
     }
+    let crossings = replay_crossings(&mut l, 60_000);
+    (crossings, l)
+}
+
+/// Replays `l` for `ticks` ticks and returns y (DOF 1) at every upward crossing of x (DOF 0)
+/// through its anchor, linearly interpolated within the tick.
+fn replay_crossings(l: &mut Learner, ticks: usize) -> Vec<f64> {
     l.set_mode(Mode::Replay);
     let mut crossings = Vec::new();
     let mut last = (l.y(0) - l.replay_modulation(0).0, l.y(1));
-    for _ in 0..60_000 {
+    for _ in 0..ticks {
         l.step(None).unwrap();
         let now = (l.y(0) - l.replay_modulation(0).0, l.y(1));
         if last.0 < 0.0 && now.0 >= 0.0 {
-            // y at the crossing, linearly interpolated within the tick.
             let frac = -last.0 / (now.0 - last.0);
             crossings.push(last.1 + frac * (now.1 - last.1));
         }
         last = now;
     }
-    (crossings, l)
+    crossings
 }
 
 #[test]
@@ -526,18 +532,7 @@ fn the_common_clock_finds_a_3_to_4_ratio_and_replays_both_dof_on_one_phase() {
     );
     // Replayed for 10 minutes: y at every third upward crossing of x's anchor (once per
     // fundamental period, at the same phase) stays where it was.
-    l.set_mode(Mode::Replay);
-    let mut crossings = Vec::new();
-    let mut last = (l.y(0) - l.replay_modulation(0).0, l.y(1));
-    for _ in 0..60_000 {
-        l.step(None).unwrap();
-        let now = (l.y(0) - l.replay_modulation(0).0, l.y(1));
-        if last.0 < 0.0 && now.0 >= 0.0 {
-            let frac = -last.0 / (now.0 - last.0);
-            crossings.push(last.1 + frac * (now.1 - last.1));
-        }
-        last = now;
-    }
+    let crossings = replay_crossings(&mut l, 60_000);
     assert!(crossings.len() > 890, "{} crossings", crossings.len());
     let worst = (0..3)
         .map(|k| {

@@ -2,7 +2,8 @@
 //! keeps: per tick, every clock's (Ω, Φ, lock) and every DOF's (demonstration, y, ẏ), recorded
 //! before the tick is stepped, as the CLI records them.
 
-use rhythm_learner::{Learner, Mode, StepError};
+use crate::ReproError;
+use rhythm_learner::{Learner, LearnerParams, Mode, StepError};
 
 /// Everything recorded of a run.
 #[derive(Debug, Clone, Default)]
@@ -93,6 +94,21 @@ pub fn learn(
         learner.step(Some(&sample))?;
     }
     Ok(())
+}
+
+/// A one-DOF learner with `params` that has learned the paper's `signal` for `seconds` from rest
+/// (the run itself is not kept).
+pub fn learned_from_rest(
+    params: &LearnerParams,
+    signal: rhythm_learner::signals::Signal,
+    seconds: f64,
+) -> Result<Learner, ReproError> {
+    let mut learner = Learner::new(params, 1)?;
+    let mut warmup = Run::new(&learner);
+    learn(&mut learner, &mut warmup, seconds, |t, out| {
+        out[0] = signal.value(t)
+    })?;
+    Ok(learner)
 }
 
 /// A signal: writes its value per DOF at time t into the slice.

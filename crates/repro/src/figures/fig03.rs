@@ -1,13 +1,13 @@
 //! Fig. 3: one adaptive-frequency oscillator in the feedback loop follows a chirp (20 → 10 rad/s
 //! over 16 s), then steps to 22 rad/s at 20 s and to 17 rad/s at 30 s, from ω₀ = 2π.
 
-use super::{PAPER, ROBUST, num, reference, time_or_never};
+use super::{PAPER, ROBUST, num, reference, time_or_never, time_panel};
 use crate::measure::{extent, settle_time};
 use crate::run::{Run, learn};
 use crate::{Claim, ReproError, Reproduction, paper, robust};
 use rhythm_learner::Learner;
 use rhythm_learner::signals::{Signal, fig3_omega};
-use rhythm_plot::figure::{Figure, Line, Panel, Series};
+use rhythm_plot::figure::{Figure, Line, Series};
 use std::f64::consts::TAU;
 
 /// Seconds the signal lasts.
@@ -34,9 +34,7 @@ pub fn reproduce() -> Result<Reproduction, ReproError> {
     }
     let t = &runs[0].1.t;
     let omega_t: Vec<(f64, f64)> = t.iter().map(|&t| (t, fig3_omega(t))).collect();
-    let mut adaptation = Panel::new("frequency adaptation")
-        .x_label("t [s]")
-        .y_label("ω [rad/s]")
+    let mut adaptation = time_panel("frequency adaptation", "ω [rad/s]")
         .series(reference("ω_t of the signal", omega_t));
     for ((name, run), color) in runs.iter().zip([PAPER, ROBUST]) {
         adaptation =
@@ -48,14 +46,11 @@ pub fn reproduce() -> Result<Reproduction, ReproError> {
     .columns(1)
     .panel_size(1100, 280)
     .panel(
-        Panel::new("input y_demo = sin(∫ω_t dt)")
-            .x_label("t [s]")
-            .y_label("y_demo")
-            .series(
-                Series::demo("", Series::zip(t, &runs[0].1.demo[0]))
-                    .width(1)
-                    .style(Line::Solid),
-            ),
+        time_panel("input y_demo = sin(∫ω_t dt)", "y_demo").series(
+            Series::demo("", Series::zip(t, &runs[0].1.demo[0]))
+                .width(1)
+                .style(Line::Solid),
+        ),
     )
     .panel(adaptation);
     let mut claims = Vec::new();

@@ -2,13 +2,13 @@
 //! each find one of the five components of 0.5 + 0.8 sin 2πt + 2 sin 4πt + sin 6πt + sin 12πt
 //! (the offset counts as the 0 rad/s component).
 
-use super::{num, time_or_never};
+use super::{num, time_or_never, time_panel};
 use crate::measure::{extent, mean, settle_abs, settle_time, within};
 use crate::{Claim, ReproError, Reproduction, paper};
 use rhythm_learner::Learner;
 use rhythm_learner::canonical::Canonical;
 use rhythm_learner::signals::Signal;
-use rhythm_plot::figure::{Axis, Color, Figure, Panel, Series};
+use rhythm_plot::figure::{Axis, Color, Figure, Series};
 use std::f64::consts::PI;
 
 /// The initial frequencies printed in the paper's caption, rad/s (3.14 as printed, not π).
@@ -45,9 +45,7 @@ pub fn reproduce() -> Result<Reproduction, ReproError> {
             alpha.copy_from_slice(p.amplitudes());
         }
     }
-    let mut panel = Panel::new("frequencies ω_i of the five oscillators")
-        .x_label("t [s]")
-        .y_label("|ω_i| [rad/s]");
+    let mut panel = time_panel("frequencies ω_i of the five oscillators", "|ω_i| [rad/s]");
     for (c, &(w, _, _)) in COMPONENTS.iter().enumerate() {
         panel = panel.marker(
             Axis::Y,
@@ -76,10 +74,11 @@ pub fn reproduce() -> Result<Reproduction, ReproError> {
     .columns(1)
     .panel_size(1100, 300)
     .panel(
-        Panel::new("input: 0.5 + 0.8 sin 2πt + 2 sin 4πt + sin 6πt + sin 12πt (first 3 s)")
-            .x_label("t [s]")
-            .y_label("y_demo")
-            .series(Series::demo("", signal)),
+        time_panel(
+            "input: 0.5 + 0.8 sin 2πt + 2 sin 4πt + sin 6πt + sin 12πt (first 3 s)",
+            "y_demo",
+        )
+        .series(Series::demo("", signal)),
     )
     .panel(panel);
     // Which oscillator ended on which component: sort by the final frequency.

@@ -1,7 +1,7 @@
 //! Fig. 6: the output dynamical system alone, anchored to a clock at the known Ω = 2π rad/s,
 //! learning y_demo = sin 2πt + cos 4πt + 0.4 sin 6πt continuously from rest.
 
-use super::{CLOSE, PAPER, num, relative_error, slice};
+use super::{CLOSE, PAPER, num, relative_error, slice, time_panel};
 use crate::measure::{best_lag, std_dev};
 use crate::run::{Run, learn};
 use crate::{Claim, ReproError, Reproduction, paper};
@@ -45,9 +45,7 @@ pub fn reproduce() -> Result<Reproduction, ReproError> {
             a.push((time, v));
         }
     }
-    let mut kernel_panel = Panel::new("kernel functions Ψ_i(Φ(t)), N = 25")
-        .x_label("t [s]")
-        .y_label("Ψ_i")
+    let mut kernel_panel = time_panel("kernel functions Ψ_i(Φ(t)), N = 25", "Ψ_i")
         .y_range(0.0, 1.05)
         .no_legend();
     for (i, a) in activations.into_iter().enumerate() {
@@ -62,45 +60,33 @@ pub fn reproduce() -> Result<Reproduction, ReproError> {
     let r: Vec<(f64, f64)> = slice(t, &vec![learner.output(0).r; t.len()], 0.0, SHOWN);
     let figure = Figure::new("Fig. 6: the output system learning at a known Ω = 2π rad/s")
         .panel(
-            Panel::new("y: input (dashed) and learned (solid)")
-                .x_label("t [s]")
-                .y_label("y")
+            time_panel("y: input (dashed) and learned (solid)", "y")
                 .series(Series::demo("y_demo", slice(t, demo, 0.0, SHOWN)))
                 .series(Series::line("y", slice(t, y, 0.0, SHOWN)).color(PAPER)),
         )
         .panel(
-            Panel::new("ẏ: input (dashed) and learned (solid)")
-                .x_label("t [s]")
-                .y_label("ẏ [1/s]")
+            time_panel("ẏ: input (dashed) and learned (solid)", "ẏ [1/s]")
                 .series(Series::demo("ẏ_demo", slice(t, &demo_velocity, 0.0, SHOWN)))
                 .series(Series::line("ẏ", slice(t, &run.velocity[0], 0.0, SHOWN)).color(PAPER)),
         )
         .panel(
-            Panel::new("learning error y_demo − y")
-                .x_label("t [s]")
-                .y_label("error")
+            time_panel("learning error y_demo − y", "error")
                 .series(Series::line("", slice(t, &error, 0.0, SHOWN)).color(PAPER)),
         )
         .panel(kernel_panel)
         .panel(
-            Panel::new("amplitude parameter r")
-                .x_label("t [s]")
-                .y_label("r")
+            time_panel("amplitude parameter r", "r")
                 .y_range(0.0, 2.0)
                 .series(Series::line("", r).color(PAPER)),
         )
         .panel(
-            Panel::new("phase Φ")
-                .x_label("t [s]")
-                .y_label("Φ [rad]")
-                .y_range(0.0, TAU)
-                .series(
-                    Series::line(
-                        "",
-                        Series::wrapped(&t[..run.at(SHOWN)], &run.phase[0][..run.at(SHOWN)]),
-                    )
-                    .color(PAPER),
-                ),
+            time_panel("phase Φ", "Φ [rad]").y_range(0.0, TAU).series(
+                Series::line(
+                    "",
+                    Series::wrapped(&t[..run.at(SHOWN)], &run.phase[0][..run.at(SHOWN)]),
+                )
+                .color(PAPER),
+            ),
         )
         .panel(
             Panel::new(format!("learned weights w_i at {SECONDS} s"))

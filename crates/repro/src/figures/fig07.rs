@@ -2,14 +2,14 @@
 //! y_demo = 0.65 sin 2πt + 1.5 cos 4πt + 0.3 sin 6πt at the known Ω = 2π (the output system alone,
 //! as in Fig. 6).
 
-use super::{num, slice};
+use super::{num, slice, time_panel};
 use crate::measure::{best_lag, rms_diff, std_dev};
 use crate::run::{Run, learn};
 use crate::{Claim, ReproError, Reproduction, paper};
 use rhythm_learner::Learner;
 use rhythm_learner::params::CanonicalKind;
 use rhythm_learner::signals::Signal;
-use rhythm_plot::figure::{Color, Figure, Panel, Series};
+use rhythm_plot::figure::{Color, Figure, Series};
 use std::f64::consts::TAU;
 
 const SECONDS: f64 = 20.0;
@@ -30,13 +30,9 @@ struct Measured {
 
 /// Regenerates Fig. 7.
 pub fn reproduce() -> Result<Reproduction, ReproError> {
-    let mut errors = Panel::new("learning error y_demo − y, last 2 s")
-        .x_label("t [s]")
-        .y_label("error");
+    let mut errors = time_panel("learning error y_demo − y, last 2 s", "error");
     let mut measured = Vec::new();
-    let mut shown = Panel::new("input (dashed) and learned with N = 10, last 2 s")
-        .x_label("t [s]")
-        .y_label("y");
+    let mut shown = time_panel("input (dashed) and learned with N = 10, last 2 s", "y");
     for (k, &n) in KERNELS.iter().enumerate() {
         let mut params = paper();
         params.canonical.system = CanonicalKind::Fixed;

@@ -1,14 +1,16 @@
 //! Fig. 8: learning while the frequency is still adapting: the paper's pool of five oscillators
 //! and the output system together, from rest, on a two-component signal (2π and 4π rad/s).
 
-use super::{CLOSE, PAPER, ROBUST, num, reference, relative_error, slice, time_or_never};
+use super::{
+    CLOSE, PAPER, ROBUST, num, reference, relative_error, slice, time_or_never, time_panel,
+};
 use crate::measure::settle_time;
 use crate::run::{Run, learn};
 use crate::{Claim, ReproError, Reproduction, paper, robust};
 use rhythm_learner::Learner;
 use rhythm_learner::canonical::Canonical;
 use rhythm_learner::signals::Signal;
-use rhythm_plot::figure::{Figure, Panel, Series};
+use rhythm_plot::figure::{Figure, Series};
 use std::f64::consts::TAU;
 
 const SECONDS: f64 = 30.0;
@@ -36,9 +38,7 @@ pub fn reproduce() -> Result<Reproduction, ReproError> {
         .zip(&pool.y[0])
         .map(|(a, b)| (a - b).powi(2))
         .collect();
-    let mut omega = Panel::new("fundamental frequency Ω")
-        .x_label("t [s]")
-        .y_label("Ω [rad/s]")
+    let mut omega = time_panel("fundamental frequency Ω", "Ω [rad/s]")
         .y_range(0.0, 15.0)
         .series(reference("2π", vec![(0.0, TAU), (SHOWN, TAU)]));
     for ((name, run), color) in runs.iter().zip([PAPER, ROBUST]) {
@@ -47,23 +47,17 @@ pub fn reproduce() -> Result<Reproduction, ReproError> {
     }
     let figure = Figure::new("Fig. 8: learning combined with frequency adaptation, from rest")
         .panel(
-            Panel::new("input (dashed) and learned (solid), paper's pool")
-                .x_label("t [s]")
-                .y_label("y")
+            time_panel("input (dashed) and learned (solid), paper's pool", "y")
                 .series(Series::demo("y_demo", slice(t, &pool.demo[0], 0.0, SHOWN)))
                 .series(Series::line("y", slice(t, &pool.y[0], 0.0, SHOWN)).color(PAPER)),
         )
         .panel(
-            Panel::new("squared error (y_demo − y)², paper's pool")
-                .x_label("t [s]")
-                .y_label("error²")
+            time_panel("squared error (y_demo − y)², paper's pool", "error²")
                 .series(Series::line("", slice(t, &squared, 0.0, SHOWN)).color(PAPER)),
         )
         .panel(omega)
         .panel(
-            Panel::new("phase Φ, paper's pool")
-                .x_label("t [s]")
-                .y_label("Φ [rad]")
+            time_panel("phase Φ, paper's pool", "Φ [rad]")
                 .y_range(0.0, TAU)
                 .series(
                     Series::line(

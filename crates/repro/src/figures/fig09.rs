@@ -2,7 +2,7 @@
 //! 0.5 sin 6πt + cos 8πt, fundamental π rad/s, learned with M = 5 oscillators, then replayed
 //! (the vertical line marks the switch).
 
-use super::{CLOSE, PAPER, ROBUST, num, reference, relative_error, slice};
+use super::{CLOSE, PAPER, ROBUST, num, reference, relative_error, slice, time_panel};
 use crate::measure::{best_lag, mean, std_dev, within};
 use crate::run::{Run, learn, replay};
 use crate::{Claim, ReproError, Reproduction, paper, robust};
@@ -51,9 +51,7 @@ pub fn reproduce() -> Result<Reproduction, ReproError> {
             .series(Series::line("y", slice(&run.t, &run.y[0], from, end)).color(color)),
         );
     }
-    let mut omega = Panel::new("fundamental frequency Ω")
-        .x_label("t [s]")
-        .y_label("Ω [rad/s]")
+    let mut omega = time_panel("fundamental frequency Ω", "Ω [rad/s]")
         .y_range(0.0, 8.0)
         .marker(Axis::X, LEARN, Color::GREY, "")
         .series(reference("π", vec![(0.0, PI), (end, PI)]));

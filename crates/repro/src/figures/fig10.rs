@@ -2,7 +2,9 @@
 //! half the frequency fades in, sin 4πt + (1 − e^{−0.085 (t − t₀)}) sin 2πt, so the fundamental
 //! halves from 4π to 2π rad/s.
 
-use super::{CLOSE, PAPER, ROBUST, num, reference, relative_error, slice, time_or_never};
+use super::{
+    CLOSE, PAPER, ROBUST, num, reference, relative_error, slice, time_or_never, time_panel,
+};
 use crate::measure::{mean, settle_time, within};
 use crate::run::{Run, learn};
 use crate::{Claim, ReproError, Reproduction, paper, robust};
@@ -31,9 +33,7 @@ pub fn reproduce() -> Result<Reproduction, ReproError> {
         .iter()
         .map(|&t| (t, Signal::Fig10.fundamental(t)))
         .collect();
-    let mut omega = Panel::new("frequency adaptation: the fundamental Ω")
-        .x_label("t [s]")
-        .y_label("Ω [rad/s]")
+    let mut omega = time_panel("frequency adaptation: the fundamental Ω", "Ω [rad/s]")
         .y_range(0.0, 16.0)
         .series(reference("fundamental of the signal", truth));
     for ((name, run), color) in runs.iter().zip([PAPER, ROBUST]) {
@@ -64,9 +64,7 @@ pub fn reproduce() -> Result<Reproduction, ReproError> {
                 PAPER,
             ))
             .panel(
-                Panel::new("input y_demo")
-                    .x_label("t [s]")
-                    .y_label("y_demo")
+                time_panel("input y_demo", "y_demo")
                     .series(Series::demo("", Series::zip(t, &pool.demo[0])).style(Line::Solid)),
             )
             .panel(omega)

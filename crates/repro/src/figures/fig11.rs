@@ -4,7 +4,7 @@
 
 use super::{PAPER, num};
 use crate::measure::{extent, largest_step, mean, period, within};
-use crate::run::{Run, learn, replay};
+use crate::run::{Run, learned_from_rest, replay};
 use crate::{Claim, ReproError, Reproduction, paper};
 use rhythm_learner::Learner;
 use rhythm_learner::signals::Signal;
@@ -24,11 +24,7 @@ struct Modulation {
 /// Regenerates Fig. 11.
 pub fn reproduce() -> Result<Reproduction, ReproError> {
     let params = paper();
-    let mut learned = Learner::new(&params, 1)?;
-    let mut warmup = Run::new(&learned);
-    learn(&mut learned, &mut warmup, LEARN, |t, out| {
-        out[0] = Signal::Fig8.value(t)
-    })?;
+    let learned = learned_from_rest(&params, Signal::Fig8, LEARN)?;
     let omega0 = learned.omega(0);
     let modulations = [
         Modulation {

@@ -8,7 +8,7 @@
 
 use super::{PAPER, num, time_or_never};
 use crate::measure::{largest_step, settle_where, std_dev};
-use crate::run::{Run, learn, replay};
+use crate::run::{Run, learned_from_rest, replay};
 use crate::{Claim, ReproError, Reproduction, paper};
 use rhythm_learner::Learner;
 use rhythm_learner::signals::Signal;
@@ -29,11 +29,7 @@ const SHOWN: (f64, f64) = (28.0, 34.0);
 /// Regenerates Fig. 12.
 pub fn reproduce() -> Result<Reproduction, ReproError> {
     let params = paper();
-    let mut learned = Learner::new(&params, 1)?;
-    let mut warmup = Run::new(&learned);
-    learn(&mut learned, &mut warmup, LEARN, |t, out| {
-        out[0] = Signal::Fig8.value(t)
-    })?;
+    let learned = learned_from_rest(&params, Signal::Fig8, LEARN)?;
     let dt = params.dt;
     let at = |t: f64| (t - AT).abs() < 0.5 * dt;
     let perturb = |state: bool| {

@@ -5,9 +5,8 @@
 
 use super::{PAPER, num};
 use crate::measure::{extent, largest_step, rms_diff, std_dev};
-use crate::run::{Run, learn, replay};
+use crate::run::{Run, learned_from_rest, replay};
 use crate::{Claim, ReproError, Reproduction, paper};
-use rhythm_learner::Learner;
 use rhythm_learner::phase::wrap_pi;
 use rhythm_learner::signals::Signal;
 use rhythm_plot::figure::{Color, Figure, Line, Panel, Series};
@@ -23,11 +22,7 @@ const SHOWN: (f64, f64) = (20.0, 27.0);
 /// Regenerates Fig. 13.
 pub fn reproduce() -> Result<Reproduction, ReproError> {
     let params = paper();
-    let mut learned = Learner::new(&params, 1)?;
-    let mut warmup = Run::new(&learned);
-    learn(&mut learned, &mut warmup, LEARN, |t, out| {
-        out[0] = Signal::Fig8.value(t)
-    })?;
+    let learned = learned_from_rest(&params, Signal::Fig8, LEARN)?;
     // ỹ of each tick, as the robot reports it.
     let measured = std::cell::RefCell::new(Vec::new());
     let mut held_at = None;

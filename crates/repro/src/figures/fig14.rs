@@ -4,9 +4,8 @@
 
 use super::{PAPER, num};
 use crate::measure::extent;
-use crate::run::{Run, learn, replay};
+use crate::run::{Run, learned_from_rest, replay};
 use crate::{Claim, ReproError, Reproduction, paper};
-use rhythm_learner::Learner;
 use rhythm_learner::signals::Signal;
 use rhythm_plot::figure::{Axis, Color, Figure, Line, Panel, Series};
 
@@ -17,11 +16,7 @@ const LIMITS: (f64, f64) = (-1.0, 1.0);
 /// Regenerates Fig. 14.
 pub fn reproduce() -> Result<Reproduction, ReproError> {
     let params = paper();
-    let mut learned = Learner::new(&params, 1)?;
-    let mut warmup = Run::new(&learned);
-    learn(&mut learned, &mut warmup, LEARN, |t, out| {
-        out[0] = Signal::Fig14.value(t)
-    })?;
+    let learned = learned_from_rest(&params, Signal::Fig14, LEARN)?;
     let mut free = Run::new(&learned);
     replay(&mut learned.clone(), &mut free, REPLAY, None, |_, _| Ok(()))?;
     let mut limited_learner = learned.clone();

@@ -2,7 +2,7 @@
 //! twice it, with the tempo and size wandering by 5 % and 10 %) learned continuously, one clock
 //! per DOF (Fig. 17, centre): each clock finds its own DOF's frequency, in a ratio of 2.
 
-use super::{PAPER, ROBUST, num, reference, relative_error, slice};
+use super::{PAPER, ROBUST, num, reference, relative_error, slice, time_panel};
 use crate::measure::{mean, peak, spectrum, within};
 use crate::run::{Run, learn};
 use crate::{Claim, ReproError, Reproduction, paper, robust};
@@ -69,9 +69,7 @@ pub fn reproduce() -> Result<Reproduction, ReproError> {
     };
     let truth_x: Vec<(f64, f64)> = t.iter().map(|&t| (t, TAU * hand.frequency(t))).collect();
     let truth_y: Vec<(f64, f64)> = truth_x.iter().map(|&(t, w)| (t, 2.0 * w)).collect();
-    let mut frequencies = Panel::new("learned frequencies Ω_x and Ω_y")
-        .x_label("t [s]")
-        .y_label("Ω [rad/s]")
+    let mut frequencies = time_panel("learned frequencies Ω_x and Ω_y", "Ω [rad/s]")
         .y_range(0.0, 25.0)
         .series(reference("2π f(t), 4π f(t) of the hand", truth_x))
         .series(reference("", truth_y));

@@ -20,12 +20,17 @@ pub mod fig15;
 pub mod fig21;
 pub mod fig22;
 
-use rhythm_plot::figure::{Color, Line, Series};
+use rhythm_plot::figure::{Color, Line, Panel, Series};
 
 /// Colour of the paper's system.
 pub const PAPER: Color = Color::PALETTE[0];
 /// Colour of the robust default.
 pub const ROBUST: Color = Color::PALETTE[1];
+
+/// A panel over time: `t [s]` across, `y_label` up.
+pub fn time_panel(title: &str, y_label: &str) -> Panel {
+    Panel::new(title).x_label("t [s]").y_label(y_label)
+}
 
 /// A grey dashed reference curve.
 pub fn reference(label: &str, points: Vec<(f64, f64)>) -> Series {

@@ -128,11 +128,7 @@ fn start_daemon_and_sim(
     sim_args: &[&str],
 ) -> (Running, Proc, String) {
     for _ in 0..5 {
-        let listen = UdpSocket::bind("127.0.0.1:0")
-            .unwrap()
-            .local_addr()
-            .unwrap()
-            .to_string();
+        let listen = rhythm_testkit::net::free_udp_addr().to_string();
         write_config(dir, &listen, "");
         let (proc, log) = spawn_logged(dir, daemon_args);
         let line = logged_line(&log, "daemon running");

@@ -142,11 +142,7 @@ pub(crate) fn wait_for(
 /// picked free and, should another process take it before the daemon binds it, picked again.
 fn start(dir: &Path, extra: &str) -> (Addrs, [Proc; 3]) {
     for _ in 0..5 {
-        let joint_state = UdpSocket::bind("127.0.0.1:0")
-            .unwrap()
-            .local_addr()
-            .unwrap()
-            .to_string();
+        let joint_state = rhythm_testkit::net::free_udp_addr().to_string();
         let mut sim = spawn(
             dir,
             "sim.log",

@@ -9,7 +9,6 @@ use rhythm_ros2::msg::{Float64MultiArray, JointState, float64_multi_array_type, 
 use rhythm_ros2::node::{context, topic, topic_name};
 use ros2_client::{NodeName, NodeOptions, QosProfile};
 use serde_json::Value;
-use std::net::UdpSocket;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
@@ -22,11 +21,7 @@ fn domain(offset: u16) -> u16 {
 /// sim; no UDP feeder: the demonstration comes over ROS 2.
 fn start(dir: &Path, domain: u16, launcher: &[&str]) -> (Addrs, [Proc; 2]) {
     for _ in 0..5 {
-        let joint_state = UdpSocket::bind("127.0.0.1:0")
-            .unwrap()
-            .local_addr()
-            .unwrap()
-            .to_string();
+        let joint_state = rhythm_testkit::net::free_udp_addr().to_string();
         let mut sim = spawn(
             dir,
             "sim.log",

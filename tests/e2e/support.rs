@@ -42,9 +42,6 @@ pub fn repo() -> &'static Path {
 /// datagram from another sender with an ICMP "port unreachable". Keep the socket while the
 /// address is used.
 pub fn deaf_port() -> (UdpSocket, String) {
-    let holder = UdpSocket::bind("127.0.0.1:0").unwrap();
-    let elsewhere = UdpSocket::bind("127.0.0.1:0").unwrap();
-    holder.connect(elsewhere.local_addr().unwrap()).unwrap();
-    let addr = holder.local_addr().unwrap().to_string();
-    (holder, addr)
+    let (holder, addr) = rhythm_testkit::net::deaf_port();
+    (holder, addr.to_string())
 }

@@ -123,20 +123,9 @@ fn what_is_sent_is_recorded_as_a_demonstration() {
     }
 }
 
-/// A loopback port where nothing takes a datagram from us: a socket holds it (so nothing else
-/// can bind it) but is connected elsewhere, so the kernel answers with an ICMP "port
-/// unreachable".
-fn deaf_port() -> (std::net::UdpSocket, std::net::SocketAddr) {
-    let holder = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
-    let elsewhere = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
-    holder.connect(elsewhere.local_addr().unwrap()).unwrap();
-    let addr = holder.local_addr().unwrap();
-    (holder, addr)
-}
-
 #[test]
 fn sends_to_a_port_where_nothing_listens_are_counted_as_refused() {
-    let (_holder, dead) = deaf_port();
+    let (_holder, dead) = rhythm_testkit::net::deaf_port();
     let counters = Arc::new(Counters::new());
     let (producer, consumer) = queue::bounded(16, Overflow::Block, counters.clone());
     for seq in 1..=10 {

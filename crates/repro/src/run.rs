@@ -139,6 +139,18 @@ pub fn replay(
     Ok(())
 }
 
+/// A clone of `learner` replayed for `seconds` from its state, without a reference, `before` as
+/// in [`replay`]; the run recorded.
+pub fn replay_of(
+    learner: &Learner,
+    seconds: f64,
+    before: impl FnMut(f64, &mut Learner) -> Result<(), StepError>,
+) -> Result<Run, StepError> {
+    let mut run = Run::new(learner);
+    replay(&mut learner.clone(), &mut run, seconds, None, before)?;
+    Ok(run)
+}
+
 /// Whole ticks in `seconds`.
 pub fn ticks(seconds: f64, dt: f64) -> usize {
     (seconds / dt).round() as usize

@@ -8,7 +8,7 @@
 
 use super::{PAPER, num, time_or_never};
 use crate::measure::{largest_step, settle_where, std_dev};
-use crate::run::{Run, learned_from_rest, replay};
+use crate::run::{Run, learned_from_rest, replay_of};
 use crate::{Claim, ReproError, Reproduction, paper};
 use rhythm_learner::Learner;
 use rhythm_learner::signals::Signal;
@@ -45,22 +45,8 @@ pub fn reproduce() -> Result<Reproduction, ReproError> {
             Ok(())
         }
     };
-    let mut perturbed = Run::new(&learned);
-    replay(
-        &mut learned.clone(),
-        &mut perturbed,
-        REPLAY,
-        None,
-        perturb(true),
-    )?;
-    let mut reference = Run::new(&learned);
-    replay(
-        &mut learned.clone(),
-        &mut reference,
-        REPLAY,
-        None,
-        perturb(false),
-    )?;
+    let perturbed = replay_of(&learned, REPLAY, perturb(true))?;
+    let reference = replay_of(&learned, REPLAY, perturb(false))?;
     let t = &perturbed.t;
     let window = |v: &[f64]| super::slice(t, v, SHOWN.0, SHOWN.1);
     let z_of = |r: &Run| -> Vec<f64> {

@@ -5,7 +5,7 @@
 
 use super::{PAPER, num};
 use crate::measure::{extent, largest_step, rms_diff, std_dev};
-use crate::run::{Run, learned_from_rest, replay};
+use crate::run::{Run, learned_from_rest, replay_of};
 use crate::{Claim, ReproError, Reproduction, paper};
 use rhythm_learner::phase::wrap_pi;
 use rhythm_learner::signals::Signal;
@@ -26,26 +26,18 @@ pub fn reproduce() -> Result<Reproduction, ReproError> {
     // ỹ of each tick, as the robot reports it.
     let measured = std::cell::RefCell::new(Vec::new());
     let mut held_at = None;
-    let mut perturbed = Run::new(&learned);
-    replay(
-        &mut learned.clone(),
-        &mut perturbed,
-        REPLAY,
-        None,
-        |t, l| {
-            let held = t >= HELD.0 && t < HELD.1;
-            let y_tilde = if held {
-                *held_at.get_or_insert(l.y(0))
-            } else {
-                l.y(0)
-            };
-            measured.borrow_mut().push(y_tilde);
-            l.set_measured(0, Some(y_tilde))
-        },
-    )?;
+    let perturbed = replay_of(&learned, REPLAY, |t, l| {
+        let held = t >= HELD.0 && t < HELD.1;
+        let y_tilde = if held {
+            *held_at.get_or_insert(l.y(0))
+        } else {
+            l.y(0)
+        };
+        measured.borrow_mut().push(y_tilde);
+        l.set_measured(0, Some(y_tilde))
+    })?;
     let measured = measured.into_inner();
-    let mut free = Run::new(&learned);
-    replay(&mut learned.clone(), &mut free, REPLAY, None, |_, _| Ok(()))?;
+    let free = replay_of(&learned, REPLAY, |_, _| Ok(()))?;
     let t = &perturbed.t;
     let window = |v: &[f64]| super::slice(t, v, SHOWN.0, SHOWN.1);
     let omega = learned.omega(0);

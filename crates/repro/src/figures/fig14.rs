@@ -4,7 +4,7 @@
 
 use super::{PAPER, num};
 use crate::measure::extent;
-use crate::run::{Run, learned_from_rest, replay};
+use crate::run::{learned_from_rest, replay_of};
 use crate::{Claim, ReproError, Reproduction, paper};
 use rhythm_learner::signals::Signal;
 use rhythm_plot::figure::{Axis, Color, Figure, Line, Panel, Series};
@@ -17,14 +17,10 @@ const LIMITS: (f64, f64) = (-1.0, 1.0);
 pub fn reproduce() -> Result<Reproduction, ReproError> {
     let params = paper();
     let learned = learned_from_rest(&params, Signal::Fig14, LEARN)?;
-    let mut free = Run::new(&learned);
-    replay(&mut learned.clone(), &mut free, REPLAY, None, |_, _| Ok(()))?;
+    let free = replay_of(&learned, REPLAY, |_, _| Ok(()))?;
     let mut limited_learner = learned.clone();
     limited_learner.set_limits(0, Some(LIMITS))?;
-    let mut limited = Run::new(&learned);
-    replay(&mut limited_learner, &mut limited, REPLAY, None, |_, _| {
-        Ok(())
-    })?;
+    let limited = replay_of(&limited_learner, REPLAY, |_, _| Ok(()))?;
     let t = &limited.t;
     let figure =
         Figure::new("Fig. 14: output with the limits y_l = [−1, 1], y_demo = cos 2πt + sin 4πt")

@@ -37,7 +37,7 @@
 //! dropped. States go to `state_to` if set, else to `peer` if its port is set, else to the
 //! sender followed. Commands are accepted only from `control_allow` (loopback by default;
 //! refused sources are counted as `control_source`), and if a key is set only signed commands
-//! whose counter passes the per-sender [`ReplayGuard`], started at the start time in µs since
+//! whose counter passes the per-sender [`CounterGuard`], started at the start time in µs since
 //! the UNIX epoch (so that commands captured before a restart are refused too), on the wall
 //! clock in the same unit; refused commands get no reply. The simulator serves `Status`,
 //! `ResetFault`, `Push` and `Shutdown`, and answers the
@@ -52,10 +52,10 @@ use std::thread::JoinHandle;
 use std::time::{Duration, SystemTime};
 
 use rhythm_robot::RobotModel;
+use rhythm_rt::LogLimit;
 use rhythm_wire::{
-    Command, Control, ControlKey, Datagram, DecodeError, ErrorCategory, FaultFlags, IpNet,
-    JointState, JointTargets, MAX_DATAGRAM, Message, Mode, ReplayGuard, Reply, ReplyCode,
-    ReplyText,
+    Command, Control, ControlKey, CounterGuard, Datagram, DecodeError, ErrorCategory, FaultFlags,
+    IpNet, JointState, JointTargets, MAX_DATAGRAM, Message, Mode, Reply, ReplyCode, ReplyText,
 };
 use tracing::{info, warn};
 
@@ -176,37 +176,29 @@ fn unix_us() -> u64 {
         .map_or(0, |d| u64::try_from(d.as_micros()).unwrap_or(u64::MAX))
 }
 
-/// At most one log line per second per kind of event.
-#[derive(Debug, Clone, Copy, Default)]
-struct RateLimit {
-    last: Option<Duration>,
-    suppressed: u64,
+/// At most one log line per second per kind of event, on the simulation's clock.
+#[derive(Debug)]
+struct Logs {
+    rejected: LogLimit<Duration>,
+    wrong_peer: LogLimit<Duration>,
+    control: LogLimit<Duration>,
+    send: LogLimit<Duration>,
+    pause: LogLimit<Duration>,
+    clamp: LogLimit<Duration>,
 }
 
-impl RateLimit {
-    /// Whether to log now; if so, how many were suppressed since the last line.
-    fn allow(&mut self, now: Duration) -> Option<u64> {
-        match self.last {
-            Some(last) if now.saturating_sub(last) < Duration::from_secs(1) => {
-                self.suppressed += 1;
-                None
-            }
-            _ => {
-                self.last = Some(now);
-                Some(std::mem::take(&mut self.suppressed))
-            }
+impl Default for Logs {
+    fn default() -> Self {
+        let second = || LogLimit::new(Duration::from_secs(1));
+        Self {
+            rejected: second(),
+            wrong_peer: second(),
+            control: second(),
+            send: second(),
+            pause: second(),
+            clamp: second(),
         }
     }
-}
-
-#[derive(Debug, Default)]
-struct Logs {
-    rejected: RateLimit,
-    wrong_peer: RateLimit,
-    control: RateLimit,
-    send: RateLimit,
-    pause: RateLimit,
-    clamp: RateLimit,
 }
 
 /// The runtime's own counts.
@@ -231,7 +223,7 @@ pub struct Runtime<C: Clock = MonotonicClock> {
     push_schedule: PushSchedule,
     key: Option<ControlKey>,
     control_allow: Vec<IpNet>,
-    replay: ReplayGuard,
+    counters_seen: CounterGuard,
     state_to: Option<SocketAddr>,
     senders: Senders,
     /// The sender of the last target delivered to the simulator.
@@ -267,10 +259,10 @@ impl<C: Clock + Send + 'static> Runtime<C> {
         let sim = Simulator::new(model, config.sim_params())?;
         let key = config.control_key()?;
         let control_allow = config.control_allow()?;
-        let replay = if key.is_some() {
-            ReplayGuard::after(unix_us())
+        let counters_seen = if key.is_some() {
+            CounterGuard::after(unix_us())
         } else {
-            ReplayGuard::new()
+            CounterGuard::new()
         };
         let peer = config.network.peer;
         let state_to = config.state_to()?.or((peer.port() != 0).then_some(peer));
@@ -295,7 +287,7 @@ impl<C: Clock + Send + 'static> Runtime<C> {
             sim,
             key,
             control_allow,
-            replay,
+            counters_seen,
             state_to,
             senders: Senders::new(
                 peer,
@@ -576,7 +568,7 @@ impl<C: Clock + Send + 'static> Runtime<C> {
             return;
         }
         if self.key.is_some()
-            && let Err(e) = self.replay.accept(src, control.counter, unix_us())
+            && let Err(e) = self.counters_seen.accept(src, control.counter, unix_us())
         {
             self.counts.rejected.control += 1;
             if let Some(suppressed) = self.logs.control.allow(wake) {
@@ -762,14 +754,5 @@ mod tests {
         assert_eq!(p.lost(), 301 * MS);
         assert_eq!(p.deadline(now), d + 501 * MS);
         assert_eq!(p.plan(p.deadline(now), now).steps, 1);
-    }
-
-    #[test]
-    fn rate_limit_allows_one_line_a_second_and_counts_the_rest() {
-        let mut r = RateLimit::default();
-        assert_eq!(r.allow(Duration::from_millis(0)), Some(0));
-        assert_eq!(r.allow(Duration::from_millis(10)), None);
-        assert_eq!(r.allow(Duration::from_millis(999)), None);
-        assert_eq!(r.allow(Duration::from_millis(1000)), Some(2));
     }
 }

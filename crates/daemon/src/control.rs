@@ -5,7 +5,8 @@
 use std::net::SocketAddr;
 use std::time::{Duration, Instant, SystemTime};
 
-use rhythm_wire::{Control, ControlKey, DecodeError, ReplayGuard, ReplyText};
+use rhythm_rt::LogLimit;
+use rhythm_wire::{Control, ControlKey, CounterGuard, DecodeError, ReplyText};
 
 use crate::config::IpNet;
 use crate::status::PortCounters;
@@ -19,40 +20,7 @@ pub enum Refusal {
     Decode(DecodeError),
     /// Its counter is not greater than the last accepted from its sender (a replay), or too
     /// far ahead of the daemon's clock.
-    Replayed(rhythm_wire::Replayed),
-}
-
-/// At most one log line per interval; counts what it held back.
-#[derive(Debug, Clone)]
-pub struct RateLimit {
-    interval: Duration,
-    last: Option<Instant>,
-    suppressed: u64,
-}
-
-impl RateLimit {
-    /// One line per `interval`.
-    pub fn new(interval: Duration) -> Self {
-        Self {
-            interval,
-            last: None,
-            suppressed: 0,
-        }
-    }
-
-    /// `Some(n)` if a line may be logged now, `n` being how many were held back since the last.
-    pub fn allow(&mut self, now: Instant) -> Option<u64> {
-        match self.last {
-            Some(t) if now.duration_since(t) < self.interval => {
-                self.suppressed += 1;
-                None
-            }
-            _ => {
-                self.last = Some(now);
-                Some(std::mem::take(&mut self.suppressed))
-            }
-        }
-    }
+    StaleCounter(rhythm_wire::StaleCounter),
 }
 
 /// The gate every control datagram passes.
@@ -60,10 +28,10 @@ impl RateLimit {
 pub struct Gate {
     allow: Vec<IpNet>,
     key: Option<ControlKey>,
-    guard: ReplayGuard,
+    guard: CounterGuard,
     /// Counts of the control port.
     pub counters: PortCounters,
-    limits: [RateLimit; 3],
+    limits: [LogLimit; 3],
 }
 
 impl Gate {
@@ -74,9 +42,9 @@ impl Gate {
         Self {
             allow,
             key,
-            guard: ReplayGuard::after(floor),
+            guard: CounterGuard::after(floor),
             counters: PortCounters::default(),
-            limits: std::array::from_fn(|_| RateLimit::new(Duration::from_secs(1))),
+            limits: std::array::from_fn(|_| LogLimit::new(Duration::from_secs(1))),
         }
     }
 
@@ -109,7 +77,7 @@ impl Gate {
                 self.counters.refuse(&e);
                 1
             }
-            Refusal::Replayed { .. } => {
+            Refusal::StaleCounter { .. } => {
                 self.counters.replayed += 1;
                 2
             }
@@ -118,10 +86,10 @@ impl Gate {
             let why = match &refusal {
                 Refusal::Source => "sender not on daemon.control.allow".to_owned(),
                 Refusal::Decode(e) => e.to_string(),
-                Refusal::Replayed(rhythm_wire::Replayed::NotGreater { counter, last }) => {
+                Refusal::StaleCounter(rhythm_wire::StaleCounter::NotGreater { counter, last }) => {
                     format!("replayed: counter {counter} is not above the last accepted {last}")
                 }
-                Refusal::Replayed(r) => r.to_string(),
+                Refusal::StaleCounter(r) => r.to_string(),
             };
             tracing::warn!(%from, held_back, "control datagram refused: {why}");
         }
@@ -139,7 +107,7 @@ impl Gate {
                 .map_or(0, |d| u64::try_from(d.as_micros()).unwrap_or(u64::MAX));
             self.guard
                 .accept(from, control.counter, now_us)
-                .map_err(Refusal::Replayed)?;
+                .map_err(Refusal::StaleCounter)?;
         }
         Ok(control)
     }
@@ -198,13 +166,13 @@ mod tests {
         ));
         assert!(matches!(
             gate.admit(&datagram(500, Some(&key)), local, now),
-            Err(Refusal::Replayed { .. })
+            Err(Refusal::StaleCounter { .. })
         ));
         let good = datagram(2_000, Some(&key));
         assert!(gate.admit(&good, local, now).is_ok());
         assert!(matches!(
             gate.admit(&good, local, now),
-            Err(Refusal::Replayed { .. })
+            Err(Refusal::StaleCounter { .. })
         ));
         assert!(matches!(
             gate.admit(b"RHYM junk", local, now),
@@ -239,13 +207,7 @@ mod tests {
     }
 
     #[test]
-    fn rate_limit_and_reply_text() {
-        let mut r = RateLimit::new(Duration::from_secs(1));
-        let t = Instant::now();
-        assert_eq!(r.allow(t), Some(0));
-        assert_eq!(r.allow(t + Duration::from_millis(10)), None);
-        assert_eq!(r.allow(t + Duration::from_millis(20)), None);
-        assert_eq!(r.allow(t + Duration::from_millis(1100)), Some(2));
+    fn reply_text_keeps_at_most_1400_bytes() {
         let long = "é".repeat(800);
         let text = reply_text(&long);
         assert_eq!(text.len(), 1400);

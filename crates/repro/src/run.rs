@@ -2,7 +2,8 @@
 //! keeps: per tick, every clock's (Ω, Φ, lock) and every DOF's (demonstration, y, ẏ), recorded
 //! before the tick is stepped, as the CLI records them.
 
-use rhythm_learner::{Learner, Mode, StepError};
+use crate::ReproError;
+use rhythm_learner::{Learner, LearnerParams, Mode, StepError};
 
 /// Everything recorded of a run.
 #[derive(Debug, Clone, Default)]
@@ -95,6 +96,21 @@ pub fn learn(
     Ok(())
 }
 
+/// A one-DOF learner with `params` that has learned the paper's `signal` for `seconds` from rest
+/// (the run itself is not kept).
+pub fn learned_from_rest(
+    params: &LearnerParams,
+    signal: rhythm_learner::signals::Signal,
+    seconds: f64,
+) -> Result<Learner, ReproError> {
+    let mut learner = Learner::new(params, 1)?;
+    let mut warmup = Run::new(&learner);
+    learn(&mut learner, &mut warmup, seconds, |t, out| {
+        out[0] = signal.value(t)
+    })?;
+    Ok(learner)
+}
+
 /// A signal: writes its value per DOF at time t into the slice.
 pub type Signal<'a> = &'a dyn Fn(f64, &mut [f64]);
 
@@ -121,6 +137,18 @@ pub fn replay(
         learner.step(None)?;
     }
     Ok(())
+}
+
+/// A clone of `learner` replayed for `seconds` from its state, without a reference, `before` as
+/// in [`replay`]; the run recorded.
+pub fn replay_of(
+    learner: &Learner,
+    seconds: f64,
+    before: impl FnMut(f64, &mut Learner) -> Result<(), StepError>,
+) -> Result<Run, StepError> {
+    let mut run = Run::new(learner);
+    replay(&mut learner.clone(), &mut run, seconds, None, before)?;
+    Ok(run)
 }
 
 /// Whole ticks in `seconds`.

@@ -37,7 +37,7 @@
 //! teach re-seeds the shaper from the measured state, so a replay starts from where the hand
 //! left the arm.
 
-use rhythm_learner::{Learner, Mode as LearnerMode};
+use rhythm_learner::{Learner, LearnerMode};
 use rhythm_robot::{JOINT_COUNT, RobotModel, TargetShaper};
 use rhythm_wire::{
     FaultFlags, InputSample, JointState, JointTargets, Mode, Modulation, ReplyCode, StatusFlags,

@@ -3,7 +3,7 @@
 //! [`Primitive`](rhythm_learner::Primitive) (allocating there) and gives the buffer back.
 
 use rhythm_learner::primitive::{ClockState, DofState, FORMAT, VERSION};
-use rhythm_learner::{Learner, LearnerParams, Mode, Primitive, Quality};
+use rhythm_learner::{Learner, LearnerMode, LearnerParams, Primitive, Quality};
 
 /// One DOF of a snapshot.
 #[derive(Debug, Clone, PartialEq)]
@@ -75,7 +75,7 @@ impl Snapshot {
         if !self.fits(learner) {
             return false;
         }
-        self.replaying = learner.mode() == Mode::Replay;
+        self.replaying = learner.mode() == LearnerMode::Replay;
         for (c, slot) in self.clocks.iter_mut().enumerate() {
             let omega = if self.replaying {
                 learner.replay_omega(c)
@@ -153,7 +153,7 @@ mod tests {
             snap.to_primitive(&params, &names),
             learner.primitive(&names)
         );
-        learner.set_mode(Mode::Replay);
+        learner.set_mode(LearnerMode::Replay);
         learner.set_amplitude(1, 1.5).unwrap();
         learner.set_goal(0, 0.25).unwrap();
         learner.set_omega(0, 9.0).unwrap();

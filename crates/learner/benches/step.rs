@@ -10,7 +10,7 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use rhythm_learner::params::{CanonicalKind, Fit};
 use rhythm_learner::signals::Signal;
-use rhythm_learner::{Learner, LearnerParams, Mode};
+use rhythm_learner::{Learner, LearnerMode, LearnerParams};
 use std::hint::black_box;
 
 /// One period (1 s) of the Fig. 8 signal per DOF, phase-shifted across DOF.
@@ -41,7 +41,7 @@ fn bench_system(c: &mut Criterion, name: &str, params: &LearnerParams, dofs: &[u
                 k = (k + 1) % samples.len();
             })
         });
-        learner.set_mode(Mode::Replay);
+        learner.set_mode(LearnerMode::Replay);
         c.bench_function(&format!("replay_step/{name}/dof{n_dof}"), |b| {
             b.iter(|| {
                 learner.step(None).unwrap();

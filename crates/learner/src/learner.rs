@@ -1,9 +1,9 @@
 //! The learner: canonical systems and output systems of several DOF, stepped together tick by tick.
 //!
-//! One [`Learner::step`] is one tick of dt. In [`Mode::Learn`] with a demonstration sample, each
+//! One [`Learner::step`] is one tick of dt. In [`LearnerMode::Learn`] with a demonstration sample, each
 //! clock's canonical system adapts to its DOF's sample and each output system learns its weights;
 //! without a sample (no demonstration) the clocks run free and learning pauses. In
-//! [`Mode::Replay`] each clock is the phase oscillator of eqs. (6)–(7) at a modulable Ω.
+//! [`LearnerMode::Replay`] each clock is the phase oscillator of eqs. (6)–(7) at a modulable Ω.
 //!
 //! Within a tick, the order is: step each canonical system and record the tick's (Ω, Φ at the
 //! tick's middle, kernel activations there), once per clock; learn each DOF's weights from its
@@ -32,7 +32,7 @@ use crate::tempo::Tempo;
 
 /// What the learner does with each tick.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Mode {
+pub enum LearnerMode {
     /// Adapt Ω and Φ to the demonstration and learn the weights.
     Learn,
     /// Reproduce the learned movement (e(t) = 0, Φ̇ = Ω).
@@ -220,7 +220,7 @@ pub struct Learner {
     gains: Gains,
     pub(crate) clocks: Box<[Clock]>,
     pub(crate) dofs: Box<[Dof]>,
-    mode: Mode,
+    mode: LearnerMode,
     ticks: u64,
     /// Ticks learned from a demonstration sample.
     learn_ticks: u64,
@@ -239,7 +239,7 @@ pub struct Learner {
 }
 
 impl Learner {
-    /// A learner for `n_dof` DOF, each with its own clock, in [`Mode::Learn`], at rest at y = g.
+    /// A learner for `n_dof` DOF, each with its own clock, in [`LearnerMode::Learn`], at rest at y = g.
     pub fn new(params: &LearnerParams, n_dof: usize) -> Result<Self, ParamError> {
         params.validate()?;
         if !(1..=256).contains(&n_dof) {
@@ -355,7 +355,7 @@ impl Learner {
             gains,
             clocks,
             dofs,
-            mode: Mode::Learn,
+            mode: LearnerMode::Learn,
             ticks: 0,
             learn_ticks: 0,
             loaded_quality: None,
@@ -388,7 +388,7 @@ impl Learner {
     }
 
     /// The current mode.
-    pub fn mode(&self) -> Mode {
+    pub fn mode(&self) -> LearnerMode {
         self.mode
     }
 
@@ -402,12 +402,12 @@ impl Learner {
     /// Entering replay freezes Ω at its learned value and restores the learned g and r; entering
     /// learning offsets each clock's Φ from its canonical system so that Φ continues where it is,
     /// and restarts the derivative window.
-    pub fn set_mode(&mut self, mode: Mode) {
+    pub fn set_mode(&mut self, mode: LearnerMode) {
         if mode == self.mode {
             return;
         }
         match mode {
-            Mode::Replay => {
+            LearnerMode::Replay => {
                 for c in self.clocks.iter_mut() {
                     c.replay_omega = c.learned_omega();
                 }
@@ -416,7 +416,7 @@ impl Learner {
                     d.replay_r = d.out.r;
                 }
             }
-            Mode::Learn => {
+            LearnerMode::Learn => {
                 for c in self.clocks.iter_mut() {
                     c.canonical.free_run(c.idle_ticks as f64 * self.params.dt);
                     c.idle_ticks = 0;
@@ -451,9 +451,9 @@ impl Learner {
         }
         let dt = self.params.dt;
         match (self.mode, demo) {
-            (Mode::Learn, Some(d)) => self.learn_or_bridge(d, dt),
-            (Mode::Learn, None) => self.pause_tick(dt),
-            (Mode::Replay, _) => self.replay_tick(dt),
+            (LearnerMode::Learn, Some(d)) => self.learn_or_bridge(d, dt),
+            (LearnerMode::Learn, None) => self.pause_tick(dt),
+            (LearnerMode::Replay, _) => self.replay_tick(dt),
         }
         for d in self.dofs.iter_mut() {
             *d.past_y.advance() = d.out.y;
@@ -738,7 +738,7 @@ impl Learner {
     /// Ω of clock `clock`, rad/s: in replay, the (modulable) replay frequency.
     pub fn omega(&self, clock: usize) -> f64 {
         let c = &self.clocks[clock];
-        if self.mode == Mode::Replay {
+        if self.mode == LearnerMode::Replay {
             c.replay_omega
         } else {
             c.omega

@@ -11,13 +11,13 @@
 //! The crate is pure: no I/O, no clock, and no allocation after a [`Learner`] is built.
 //!
 //! ```
-//! use rhythm_learner::{Learner, LearnerParams, Mode};
+//! use rhythm_learner::{Learner, LearnerParams, LearnerMode};
 //! let mut learner = Learner::new(&LearnerParams::default(), 1).unwrap();
 //! for k in 0..1000 {
 //!     let t = k as f64 * 0.01;
 //!     learner.step(Some(&[(std::f64::consts::TAU * t).sin()])).unwrap();
 //! }
-//! learner.set_mode(Mode::Replay);
+//! learner.set_mode(LearnerMode::Replay);
 //! learner.step(None).unwrap();
 //! assert!((learner.omega(0) - std::f64::consts::TAU).abs() < 0.1);
 //! ```
@@ -42,7 +42,7 @@ pub mod rls;
 pub mod signals;
 pub mod tempo;
 
-pub use learner::{Learner, Mode, StepError};
+pub use learner::{Learner, LearnerMode, StepError};
 pub use params::{LearnerParams, ParamError};
 pub use primitive::{Primitive, PrimitiveError};
 pub use quality::{Quality, Verdict};

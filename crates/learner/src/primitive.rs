@@ -14,7 +14,7 @@
 //! Parsing is pure (a string in, a value or an error out); reading and atomic writing of files are
 //! the callers' (see the `rhythm-io` crate).
 
-use crate::learner::{Learner, Mode};
+use crate::learner::{Learner, LearnerMode};
 use crate::params::LearnerParams;
 use crate::phase::wrap;
 use crate::quality::Quality;
@@ -249,7 +249,7 @@ impl Learner {
     /// The learned primitive and end state; `names` names the DOF in order.
     pub fn primitive(&self, names: &[String]) -> Primitive {
         assert_eq!(names.len(), self.n_dof(), "one name per DOF");
-        let replaying = self.mode() == Mode::Replay;
+        let replaying = self.mode() == LearnerMode::Replay;
         Primitive {
             format: FORMAT.to_string(),
             version: VERSION,
@@ -285,7 +285,7 @@ impl Learner {
         }
     }
 
-    /// A learner in [`Mode::Replay`] that continues the primitive from its end state.
+    /// A learner in [`LearnerMode::Replay`] that continues the primitive from its end state.
     pub fn from_primitive(p: &Primitive) -> Result<Self, PrimitiveError> {
         p.validate()?;
         let mut learner = Learner::new(&p.params, p.dofs.len())
@@ -328,7 +328,7 @@ impl Learner {
             d.out.scale = s.scale;
         }
         learner.loaded_quality = p.quality.clone();
-        learner.set_mode(Mode::Replay);
+        learner.set_mode(LearnerMode::Replay);
         Ok(learner)
     }
 }

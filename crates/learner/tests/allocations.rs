@@ -2,7 +2,7 @@
 //! mode switches and modulation under a counting global allocator.
 
 use rhythm_learner::signals::Signal;
-use rhythm_learner::{Learner, LearnerParams, Mode};
+use rhythm_learner::{Learner, LearnerMode, LearnerParams};
 use rhythm_testkit::alloc::{Counting, allocations_in, assert_counting};
 
 #[global_allocator]
@@ -21,13 +21,13 @@ fn no_allocation_per_tick_after_construction() {
                     *s = Signal::Fig8.value(t + d as f64 * 0.1);
                 }
                 match k % 2500 {
-                    1000 => learner.set_mode(Mode::Replay),
+                    1000 => learner.set_mode(LearnerMode::Replay),
                     1500 => {
                         learner.set_omega(0, 9.0).unwrap();
                         learner.set_goal(1, 0.5).unwrap();
                         learner.set_amplitude(2, 1.5).unwrap();
                     }
-                    2000 => learner.set_mode(Mode::Learn),
+                    2000 => learner.set_mode(LearnerMode::Learn),
                     _ => {}
                 }
                 let demo = if k % 2500 > 2300 {

@@ -11,7 +11,7 @@ use rhythm_learner::lwr::{self, Prior};
 use rhythm_learner::params::CanonicalKind;
 use rhythm_learner::rls::KernelRls;
 use rhythm_learner::signals::{FIG10_ONSET, Signal, fig3_omega};
-use rhythm_learner::{Learner, LearnerParams, Mode};
+use rhythm_learner::{Learner, LearnerMode, LearnerParams};
 use std::f64::consts::{PI, TAU};
 
 fn pool(m: usize, omega0: &[f64]) -> LearnerParams {
@@ -109,7 +109,7 @@ fn aligned_replay_error(
     omega: f64,
 ) -> f64 {
     let (mut learner, _) = run(params, learn_s, &f);
-    learner.set_mode(Mode::Replay);
+    learner.set_mode(LearnerMode::Replay);
     learner.set_omega(0, omega).unwrap();
     let dt = params.dt;
     let ys: Vec<f64> = (0..(3.0 * TAU / omega / dt) as usize)
@@ -238,10 +238,10 @@ fn largest_steps(params: &LearnerParams, f: impl Fn(f64) -> f64, switch_every: u
     for k in 0..6000 {
         let t = k as f64 * params.dt;
         if switch_every > 0 && k >= 1500 && k % switch_every == switch_every / 2 {
-            let next = if learner.mode() == Mode::Learn {
-                Mode::Replay
+            let next = if learner.mode() == LearnerMode::Learn {
+                LearnerMode::Replay
             } else {
-                Mode::Learn
+                LearnerMode::Learn
             };
             let before = (learner.y(0), learner.z(0), learner.phase(0));
             learner.set_mode(next);

@@ -7,7 +7,7 @@
 use rhythm_learner::params::{ClockMode, LearnerParams};
 use rhythm_learner::phase::wrap_pi;
 use rhythm_learner::signals::Signal;
-use rhythm_learner::{Learner, Mode};
+use rhythm_learner::{Learner, LearnerMode};
 use std::f64::consts::TAU;
 
 const DT: f64 = 0.01;
@@ -18,7 +18,7 @@ fn learned(f: impl Fn(f64) -> f64) -> Learner {
     for k in 0..2000 {
         l.step(Some(&[f(k as f64 * DT)])).unwrap();
     }
-    l.set_mode(Mode::Replay);
+    l.set_mode(LearnerMode::Replay);
     l
 }
 
@@ -240,7 +240,7 @@ fn a_servo_that_follows_late_does_not_slow_the_replay() {
     for k in 0..2000 {
         l.step(Some(&[Signal::Fig8.value(k as f64 * DT)])).unwrap();
     }
-    l.set_mode(Mode::Replay);
+    l.set_mode(LearnerMode::Replay);
     let mut free = l.clone();
     let noise = Normal::new(0.0, 0.03 * l.scale(0)).unwrap();
     let mut sent = std::collections::VecDeque::from([l.y(0), l.y(0), l.y(0)]);
@@ -273,7 +273,7 @@ fn a_servo_that_follows_late_does_not_slow_the_replay() {
             .step(Some(&[Signal::Fig8.value(k as f64 * DT)]))
             .unwrap();
     }
-    blind.set_mode(Mode::Replay);
+    blind.set_mode(LearnerMode::Replay);
     let mut sent = std::collections::VecDeque::from([blind.y(0), blind.y(0), blind.y(0)]);
     let mut advance = 0.0;
     for _ in 0..500 {
@@ -299,7 +299,7 @@ fn a_late_servo_held_and_released_settles_without_oscillating() {
     for k in 0..2000 {
         l.step(Some(&[Signal::Fig8.value(k as f64 * DT)])).unwrap();
     }
-    l.set_mode(Mode::Replay);
+    l.set_mode(LearnerMode::Replay);
     let mut sent = std::collections::VecDeque::from(vec![l.y(0); 4]);
     let held_at = l.y(0) + 0.5 * l.scale(0);
     let (mut held_advance, mut free_advance) = (0.0, 0.0);
@@ -356,7 +356,7 @@ fn fig14_y_never_crosses_its_limits_for_any_gain_in_range() {
         for k in 0..2000 {
             l.step(Some(&[f(k as f64 * DT)])).unwrap();
         }
-        l.set_mode(Mode::Replay);
+        l.set_mode(LearnerMode::Replay);
         l.set_limits(0, Some((-1.0, 1.0))).unwrap();
         let mut reached = (f64::MAX, f64::MIN);
         for _ in 0..3000 {
@@ -406,7 +406,7 @@ fn figure8_drift(mode: ClockMode) -> (Vec<f64>, Learner) {
 /// Replays `l` for `ticks` ticks and returns y (DOF 1) at every upward crossing of x (DOF 0)
 /// through its anchor, linearly interpolated within the tick.
 fn replay_crossings(l: &mut Learner, ticks: usize) -> Vec<f64> {
-    l.set_mode(Mode::Replay);
+    l.set_mode(LearnerMode::Replay);
     let mut crossings = Vec::new();
     let mut last = (l.y(0) - l.replay_modulation(0).0, l.y(1));
     for _ in 0..ticks {
@@ -467,7 +467,7 @@ fn two_coupled_clocks_started_apart_synchronise() {
         l.step(Some(&[(TAU * t).sin(), (TAU * t + 1.0).cos()]))
             .unwrap();
     }
-    l.set_mode(Mode::Replay);
+    l.set_mode(LearnerMode::Replay);
     l.set_omega(0, 6.0).unwrap();
     l.set_omega(1, 7.0).unwrap();
     l.set_phase(0, 0.0).unwrap();
@@ -492,7 +492,7 @@ fn two_coupled_clocks_started_apart_synchronise() {
     // Without coupling they keep their own frequencies.
     params.clock.coupling = 0.0;
     let mut free = Learner::new(&params, 2).unwrap();
-    free.set_mode(Mode::Replay);
+    free.set_mode(LearnerMode::Replay);
     free.set_omega(0, 6.0).unwrap();
     free.set_omega(1, 7.0).unwrap();
     let start = wrap_pi(free.phase(1) - free.phase(0));

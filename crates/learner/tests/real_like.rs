@@ -3,7 +3,7 @@
 //! demonstration that stops, periodicity above the range, and input that is no demonstration at
 //! all. Each checks the verdict a user gets and what a replay makes of it.
 
-use rhythm_learner::{Learner, LearnerParams, Mode, Verdict};
+use rhythm_learner::{Learner, LearnerMode, LearnerParams, Verdict};
 use std::f64::consts::TAU;
 
 const DT: f64 = 0.01;
@@ -65,7 +65,7 @@ fn learn(samples: &[f64]) -> Learner {
 
 /// Half the range of one DOF's replay over `seconds`, after two seconds of settling.
 fn replayed_half_range(l: &mut Learner, seconds: f64) -> f64 {
-    l.set_mode(Mode::Replay);
+    l.set_mode(LearnerMode::Replay);
     for _ in 0..200 {
         l.step(None).unwrap();
     }

@@ -10,7 +10,7 @@ mod common;
 
 use common::cases::{Case, Variation, all_cases, batch_reference, measure, robust_params, seeds};
 use rhythm_learner::signals::{FIG10_ONSET, Signal};
-use rhythm_learner::{Learner, LearnerParams, Mode};
+use rhythm_learner::{Learner, LearnerMode, LearnerParams};
 use std::f64::consts::TAU;
 
 /// Cases held to a weaker bound than the others, with what was measured over 20 seeds.
@@ -288,12 +288,12 @@ fn learning_resumed_after_a_replay_or_a_stopped_demonstration_finds_the_tempo_ag
             // Odd gaps: the demonstration stops while learning; even ones: a replay.
             let replay = gap % 2 == 0;
             if replay {
-                l.set_mode(Mode::Replay);
+                l.set_mode(LearnerMode::Replay);
             }
             for _ in 0..(300 + 170 * gap) {
                 tick(&mut l, &mut k, false);
             }
-            l.set_mode(Mode::Learn);
+            l.set_mode(LearnerMode::Learn);
             let mut relocked = None;
             for i in 0..1500 {
                 tick(&mut l, &mut k, true);

@@ -192,7 +192,7 @@ fn record(path: &Path, compression: Option<mcap::Compression>, names: bool) {
         let demo = [(TAU * t).sin(), (TAU * t).cos()];
         let replay = k >= 600;
         if k == 600 {
-            learner.set_mode(rhythm_learner::Mode::Replay);
+            learner.set_mode(rhythm_learner::LearnerMode::Replay);
         }
         learner.step((!replay).then_some(&demo[..])).unwrap();
         // In replay the daemon's input message repeats the last sample, still marked present:

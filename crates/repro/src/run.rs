@@ -3,7 +3,7 @@
 //! before the tick is stepped, as the CLI records them.
 
 use crate::ReproError;
-use rhythm_learner::{Learner, LearnerParams, Mode, StepError};
+use rhythm_learner::{Learner, LearnerMode, LearnerParams, StepError};
 
 /// Everything recorded of a run.
 #[derive(Debug, Clone, Default)]
@@ -86,7 +86,7 @@ pub fn learn(
     seconds: f64,
     signal: impl Fn(f64, &mut [f64]),
 ) -> Result<(), StepError> {
-    learner.set_mode(Mode::Learn);
+    learner.set_mode(LearnerMode::Learn);
     let mut sample = vec![0.0; learner.n_dof()];
     for _ in 0..ticks(seconds, run.dt) {
         signal(run.now(), &mut sample);
@@ -124,7 +124,7 @@ pub fn replay(
     reference: Option<Signal<'_>>,
     mut before: impl FnMut(f64, &mut Learner) -> Result<(), StepError>,
 ) -> Result<(), StepError> {
-    learner.set_mode(Mode::Replay);
+    learner.set_mode(LearnerMode::Replay);
     let mut sample = vec![0.0; learner.n_dof()];
     for _ in 0..ticks(seconds, run.dt) {
         let t = run.now();

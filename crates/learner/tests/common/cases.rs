@@ -12,7 +12,7 @@ use rhythm_learner::lwr;
 use rhythm_learner::output::{Gains, OutputSystem};
 use rhythm_learner::params::CanonicalKind;
 use rhythm_learner::signals::{Signal, fig3_phase};
-use rhythm_learner::{Learner, LearnerParams, Mode};
+use rhythm_learner::{Learner, LearnerMode, LearnerParams};
 use std::f64::consts::TAU;
 
 /// How a paper signal is transformed.
@@ -274,7 +274,7 @@ pub fn measure(case: &Case, params: &LearnerParams, seed: u64) -> Outcome {
             }
         })
         .collect();
-    learner.set_mode(Mode::Replay);
+    learner.set_mode(LearnerMode::Replay);
     let replay = aligned_replay(case, &mut learner, dt);
     Outcome {
         end_error: (mean_omega - truth_end).abs() / truth_end,

@@ -1,14 +1,14 @@
 //! The hand-like shapes are learned by the default learner: after 40 s of a wandering hand (tempo
 //! ±5 %, size ±10 %, noise), the replayed shape is the shape, whatever the wander.
 
-use rhythm_learner::{Learner, LearnerParams, Mode};
+use rhythm_learner::{Learner, LearnerMode, LearnerParams};
 use rhythm_signals::{HandMotion, HandParams, Shape};
 use std::f64::consts::TAU;
 
 /// RMS distance between one replayed period and the exact shape, at the best phase shift and
 /// size, relative to the shape's RMS.
 pub(crate) fn replay_shape_error(learner: &mut Learner, shape: Shape) -> f64 {
-    learner.set_mode(Mode::Replay);
+    learner.set_mode(LearnerMode::Replay);
     let n = (TAU / learner.omega(0) / 0.01).round() as usize;
     for _ in 0..2 * n {
         learner.step(None).unwrap();

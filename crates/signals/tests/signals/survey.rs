@@ -9,7 +9,7 @@
 use crate::learned::{learned, replay_shape_error};
 use rhythm_io::Demo;
 use rhythm_learner::signals::Signal;
-use rhythm_learner::{Learner, LearnerParams, Mode};
+use rhythm_learner::{Learner, LearnerMode, LearnerParams};
 use rhythm_signals::{HandParams, Shape};
 use std::f64::consts::TAU;
 use std::path::PathBuf;
@@ -148,7 +148,7 @@ fn hand_rows() -> Vec<Row> {
 fn replay_error(l: &mut Learner, signal: Signal, end: f64) -> f64 {
     let omega = signal.fundamental(end);
     let n = (TAU / omega / DT).round() as usize;
-    l.set_mode(Mode::Replay);
+    l.set_mode(LearnerMode::Replay);
     l.set_omega(0, omega).unwrap();
     for _ in 0..2 * n {
         l.step(None).unwrap();

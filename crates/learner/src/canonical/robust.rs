@@ -538,37 +538,23 @@ impl Robust {
             correction if refinement => {
                 self.apply(correction);
                 self.pending = None;
-                self.agreeing += 1;
-                self.failing = 0;
+                self.agreed();
             }
             Verdict::Doubt => {
                 self.pending = None;
-                self.agreeing = 0;
-                self.failing += 1;
-                if self.failing >= 2 {
-                    self.locked = false;
-                }
+                self.failed(false);
             }
             Verdict::Agree => {
                 self.pending = None;
-                self.agreeing += 1;
-                self.failing = 0;
+                self.agreed();
             }
             Verdict::Aperiodic => {
                 self.pending = None;
-                self.agreeing = 0;
-                self.failing += 1;
                 // A stop is final at once; anything else after a second evaluation.
-                if self.norm.motion() <= 0.1 || self.failing >= 2 {
-                    self.locked = false;
-                }
+                self.failed(self.norm.motion() <= 0.1);
             }
             correction => {
-                self.agreeing = 0;
-                self.failing += 1;
-                if self.failing >= 2 {
-                    self.locked = false;
-                }
+                self.failed(false);
                 let count = match self.pending {
                     Some((v, n)) if same_kind(v, correction) => n + 1,
                     _ => 1,
@@ -591,6 +577,22 @@ impl Robust {
         if self.agreeing >= needed {
             self.locked = true;
             self.ever_locked = true;
+        }
+    }
+
+    /// An evaluation that agrees with the loop.
+    fn agreed(&mut self) {
+        self.agreeing += 1;
+        self.failing = 0;
+    }
+
+    /// An evaluation that does not: the lock is lost at the second in a row, or at once if
+    /// `at_once`.
+    fn failed(&mut self, at_once: bool) {
+        self.agreeing = 0;
+        self.failing += 1;
+        if at_once || self.failing >= 2 {
+            self.locked = false;
         }
     }
 

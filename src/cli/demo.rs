@@ -21,6 +21,7 @@ use super::daemon::init_logging;
 use anyhow::{Context, Result, anyhow, bail};
 use rhythm_daemon::config::{ArmName, DofSource, LogConfig, Space};
 use rhythm_daemon::daemon::{DaemonHandle, Summary};
+use rhythm_daemon::status::Status;
 use rhythm_daemon::{Daemon, Options, client};
 use rhythm_feed::clock::MonotonicClock;
 use rhythm_feed::outlet::Outlet;
@@ -235,16 +236,10 @@ impl Control {
         Ok(reply.text.as_str().to_owned())
     }
 
-    pub(super) fn status(&self) -> Result<Value> {
+    pub(super) fn status(&self) -> Result<Status> {
         let text = self.send(Command::Status)?;
-        serde_json::from_str(&text).context("status is not JSON")
+        serde_json::from_str(&text).context("the daemon's status does not read")
     }
-}
-
-pub(super) fn floats(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .map(|a| a.iter().filter_map(Value::as_f64).collect())
-        .unwrap_or_default()
 }
 
 /// One phase of the replay: what was commanded, and when (wall clock, ns).
@@ -419,11 +414,7 @@ pub fn run(args: DemoArgs) -> Result<()> {
     let settled = loop {
         std::thread::sleep(Duration::from_millis(250));
         let t = fed_at.elapsed().as_secs_f64();
-        let s = control.status()?;
-        let locked = s["locked"]
-            .as_array()
-            .is_some_and(|a| !a.is_empty() && a.iter().all(|l| l.as_bool() == Some(true)));
-        if locked {
+        if control.status()?.all_locked() {
             first_lock.get_or_insert(t);
             locked_since.get_or_insert(t);
         } else {
@@ -438,16 +429,16 @@ pub fn run(args: DemoArgs) -> Result<()> {
     };
     let learned = control.status()?;
     let switch_feed_s = fed_at.elapsed().as_secs_f64();
-    let error_learned = floats(&learned["learning_error"]);
+    let error_learned = learned.learning_error;
     control.send(Command::SetMode(Mode::Replay))?;
     // What the replay runs at: Ω is the tempo of the last locked periods (the learner follows the
     // hand's wander while learning, and a replay continues at its mean), and the anchors are the
     // learned g of each DOF: `g` of a modulation is one anchor for every DOF, so each DOF's centre
     // moves by the new anchor less its own.
     let replaying = control.status()?;
-    let omega_learned = floats(&replaying["omega"]);
+    let omega_learned = replaying.omega;
     let omega0 = omega_learned[0];
-    let g_base = floats(&replaying["g"]);
+    let g_base = replaying.g;
     let g0 = g_base.iter().sum::<f64>() / g_base.len().max(1) as f64;
     let g_shift = 0.3;
     let moved = |d: usize| g0 + g_shift - g_base.get(d).copied().unwrap_or(g0);
@@ -575,43 +566,35 @@ pub fn run(args: DemoArgs) -> Result<()> {
     match &checks {
         Ok(c) | Err(c) => println!("  → {}", c.text),
     }
-    let tracking = &last["tracking"];
-    let pcts = |v: &Value| floats(v);
-    let hand = pcts(&tracking["hand_mm"]);
-    let joint = pcts(&tracking["joint_mrad"]);
-    if hand.len() == 3 && joint.len() == 3 {
+    if let Some(t) = &last.tracking {
+        let (hand, joint) = (t.hand_mm, t.joint_mrad);
         println!(
             "\ntracking error (measured against the applied target, over the run): hand p50 {:.2} mm, \
              p99 {:.2} mm, max {:.2} mm; joints p50 {:.1} mrad, p99 {:.1} mrad, max {:.1} mrad",
-            hand[0], hand[1], hand[2], joint[0], joint[1], joint[2]
+            hand.p50, hand.p99, hand.max, joint.p50, joint.p99, joint.max
         );
     }
-    let l = &last["loop"];
-    let us = |v: &Value| {
-        let p = floats(v);
-        if p.len() == 5 {
-            format!(
-                "p50 {} µs, p99 {} µs, p99.9 {} µs, max {} µs",
-                p[0], p[2], p[3], p[4]
-            )
-        } else {
-            "n/a".to_owned()
-        }
+    let l = &last.timing;
+    let us = |p: &rhythm_daemon::status::Micros| {
+        format!(
+            "p50 {} µs, p99 {} µs, p99.9 {} µs, max {} µs",
+            p.p50, p.p99, p.p999, p.max
+        )
     };
     println!(
         "the 100 Hz loop ({}, {} ticks): wake-up lateness {}; period error {}; execution {}; \
          overruns {}, missed ticks {}",
-        if l["fifo"].as_bool() == Some(true) {
+        if l.fifo {
             "SCHED_FIFO"
         } else {
             "normal scheduling"
         },
-        l["ticks"],
-        us(&l["late_us"]),
-        us(&l["period_err_us"]),
-        us(&l["exec_us"]),
-        l["overruns"],
-        l["missed"]
+        l.ticks,
+        us(&l.late_us),
+        us(&l.period_err_us),
+        us(&l.exec_us),
+        l.overruns,
+        l.missed
     );
     if let Some(r) = &sim_report {
         let t = &r["targets"];

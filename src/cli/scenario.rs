@@ -19,7 +19,8 @@
 //! The process exits non-zero when a check fails.
 
 use super::daemon::init_logging;
-use super::demo::{Control, DemoArgs, MIN_LEARN_S, Rig, STEADY_S, floats, wall_ns};
+use super::demo::{Control, DemoArgs, MIN_LEARN_S, Rig, STEADY_S, wall_ns};
+use rhythm_daemon::status::Status;
 use anyhow::{Context, Result, anyhow, bail};
 use rhythm_daemon::config::{ArmName, DofSource, JointMap, LogConfig, Space};
 use rhythm_daemon::daemon::Addrs;
@@ -280,16 +281,13 @@ fn settle(
         std::thread::sleep(Duration::from_millis(250));
         let t = since.elapsed().as_secs_f64();
         let s = control.status()?;
-        let locked = s["locked"]
-            .as_array()
-            .is_some_and(|a| !a.is_empty() && a.iter().all(|l| l.as_bool() == Some(true)));
-        if locked {
+        if s.all_locked() {
             first_lock.get_or_insert(t);
             locked_since.get_or_insert(t);
         } else {
             locked_since = None;
         }
-        let usable = s["verdict"] == "usable";
+        let usable = s.verdict == "usable";
         if locked_since.is_some_and(|l| t - l >= STEADY_S) && t >= min_s && usable {
             return Ok((first_lock, Some(t)));
         }
@@ -325,7 +323,7 @@ fn hold_for(name: &'static str, phase_s: f64) -> Window {
 }
 
 /// Checks that the joint server clamped no target: none was beyond a limit.
-fn safety_checks(sim_report: &Option<Value>, last: &Value, checks: &mut Vec<Value>) {
+fn safety_checks(sim_report: &Option<Value>, last: &Status, checks: &mut Vec<Value>) {
     let targets = sim_report.as_ref().map(|r| &r["targets"]);
     let count = |key: &str| {
         targets
@@ -347,9 +345,7 @@ fn safety_checks(sim_report: &Option<Value>, last: &Value, checks: &mut Vec<Valu
     checks.push(check(
         "targets the daemon's final limit check changed",
         0.0,
-        last["targets"]["limit_clamps"]
-            .as_u64()
-            .map_or(f64::NAN, |n| n as f64),
+        last.targets.map_or(f64::NAN, |t| t.limit_clamps as f64),
         0.0,
     ));
 }
@@ -467,7 +463,7 @@ fn kinesthetic(args: &DemoArgs) -> Result<()> {
     );
     // The link must be up before teaching: the daemon learns from the joint states.
     let began = Instant::now();
-    while control.status()?["robot"]["link"] != "up" {
+    while !control.status()?.link_up() {
         if began.elapsed() > Duration::from_secs(5) {
             bail!("no joint state from the simulator within 5 s");
         }
@@ -484,10 +480,7 @@ fn kinesthetic(args: &DemoArgs) -> Result<()> {
     let switch_ns = wall_ns();
     control.send(Command::SetMode(Mode::Replay))?;
     let replaying = control.status()?;
-    let omega0 = floats(&replaying["omega"])
-        .first()
-        .copied()
-        .unwrap_or(f64::NAN);
+    let omega0 = replaying.omega.first().copied().unwrap_or(f64::NAN);
     let replay = hold_for("replay", args.phase_seconds);
     control.send(Command::Modulate(Modulation {
         omega: Some(2.0 * omega0),
@@ -577,7 +570,7 @@ fn kinesthetic(args: &DemoArgs) -> Result<()> {
     extra.insert("settled_s".into(), json!(settled));
     extra.insert("omega_learned".into(), json!(omega0));
     extra.insert("joints".into(), Value::Array(figures));
-    extra.insert("status".into(), last);
+    extra.insert("status".into(), json!(last));
     extra.insert("simulator".into(), json!(sim_report));
     extra.insert(
         "primitive".into(),
@@ -671,10 +664,7 @@ fn drumming(args: &DemoArgs) -> Result<()> {
     let switch_s = fed_at.elapsed().as_secs_f64();
     control.send(Command::SetMode(Mode::Replay))?;
     let replaying = control.status()?;
-    let omega0 = floats(&replaying["omega"])
-        .first()
-        .copied()
-        .unwrap_or(f64::NAN);
+    let omega0 = replaying.omega.first().copied().unwrap_or(f64::NAN);
     let replay = hold_for("replay", args.phase_seconds);
     control.send(Command::Modulate(Modulation {
         omega: Some(2.0 * omega0),
@@ -806,10 +796,10 @@ fn drumming(args: &DemoArgs) -> Result<()> {
     let mut extra = serde_json::Map::new();
     extra.insert("lock_s".into(), json!(first_lock));
     extra.insert("settled_s".into(), json!(settled));
-    extra.insert("omega_learned".into(), json!(floats(&replaying["omega"])));
+    extra.insert("omega_learned".into(), json!(replaying.omega));
     extra.insert("hands".into(), Value::Array(figures));
     extra.insert("phase_difference".into(), Value::Array(differences));
-    extra.insert("status".into(), last);
+    extra.insert("status".into(), json!(last));
     extra.insert("simulator".into(), json!(sim_report));
     extra.insert(
         "primitive".into(),

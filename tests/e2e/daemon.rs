@@ -8,6 +8,7 @@
 use crate::support::{deaf_port, field, repo, rhythm};
 use crossbeam_channel::Receiver;
 use rand::{Rng, SeedableRng};
+use rhythm_daemon::status::Status;
 use rhythm_robot::RobotModel;
 use serde_json::Value;
 use std::io::BufRead as _;
@@ -191,16 +192,16 @@ fn ctl(dir: &Path, to: &str, args: &[&str]) -> Result<String, String> {
     }
 }
 
-fn status(dir: &Path, to: &str) -> Value {
-    serde_json::from_str(&ctl(dir, to, &["status"]).expect("status")).expect("status is JSON")
+fn status(dir: &Path, to: &str) -> Status {
+    serde_json::from_str(&ctl(dir, to, &["status"]).expect("status")).expect("a daemon status")
 }
 
 /// Polls status until `ready` holds, for at most `limit`.
-fn wait_for(dir: &Path, to: &str, limit: Duration, ready: impl Fn(&Value) -> bool) -> Value {
+fn wait_for(dir: &Path, to: &str, limit: Duration, ready: impl Fn(&Status) -> bool) -> Status {
     let start = Instant::now();
     loop {
         if let Ok(text) = ctl(dir, to, &["status"]) {
-            let s: Value = serde_json::from_str(&text).unwrap();
+            let s: Status = serde_json::from_str(&text).unwrap();
             if ready(&s) {
                 return s;
             }
@@ -212,11 +213,8 @@ fn wait_for(dir: &Path, to: &str, limit: Duration, ready: impl Fn(&Value) -> boo
     }
 }
 
-fn all_locked(s: &Value) -> bool {
-    s["locked"]
-        .as_array()
-        .is_some_and(|a| !a.is_empty() && a.iter().all(|l| l == true))
-        && s["learner"]["learned"].as_u64().unwrap_or(0) > 200
+fn all_locked(s: &Status) -> bool {
+    s.all_locked() && s.learner.is_some_and(|l| l.learned > 200)
 }
 
 #[test]
@@ -253,8 +251,8 @@ fn learn_then_replay_through_the_simulated_arm_with_hot_switches() {
     );
     // Learning: the clocks lock and the arm follows the learner's output.
     let learned = wait_for(d, c, Duration::from_secs(40), all_locked);
-    assert_eq!(learned["robot"]["link"], "up", "{learned}");
-    let omega = learned["omega"][0].as_f64().unwrap();
+    assert_eq!(learned.link(), Some("up"), "{learned}");
+    let omega = learned.omega[0];
     let true_omega = std::f64::consts::TAU * 1.5;
     assert!(
         (omega / true_omega - 1.0).abs() < 0.1,
@@ -264,13 +262,10 @@ fn learn_then_replay_through_the_simulated_arm_with_hot_switches() {
     ctl(d, c, &["mode", "replay"]).unwrap();
     std::thread::sleep(Duration::from_secs(2));
     let replaying = status(d, c);
-    assert_eq!(replaying["mode"], "replay");
+    assert_eq!(replaying.mode, "replay");
     // The arm follows: the hand's error to the applied target stays within a few mm.
-    let hand = replaying["tracking"]["hand_mm"].as_array().unwrap();
-    assert!(
-        hand[1].as_f64().unwrap() < 10.0,
-        "hand tracking p99: {hand:?}"
-    );
+    let hand = replaying.tracking.expect("the tracking error").hand_mm;
+    assert!(hand.p99 < 10.0, "hand tracking: {hand:?}");
 
     // Hot switches and modulations at random moments.
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
@@ -297,7 +292,7 @@ fn learn_then_replay_through_the_simulated_arm_with_hot_switches() {
         daemon.wait_exit(Duration::from_secs(10)),
         "the daemon did not stop cleanly"
     );
-    assert_eq!(last["targets"]["limit_clamps"], 0, "{last}");
+    assert_eq!(last.targets.map(|t| t.limit_clamps), Some(0), "{last}");
 
     // Every target the daemon sent, from its recording: within the limits, and never more than
     // the velocity limit allows from the one before over the time between them (one tick, or
@@ -383,13 +378,13 @@ fn kill_9_then_resume_continues_replay_from_the_checkpoint() {
         ],
     );
     let learned = wait_for(d, c, Duration::from_secs(40), |s| {
-        all_locked(s) && s["checkpoints"].as_u64().unwrap_or(0) >= 3
+        all_locked(s) && s.checkpoints >= 3
     });
     // Let one more checkpoint land (one per second of learning), then kill the daemon without a
     // chance to clean up.
-    let landed = learned["checkpoints"].as_u64().unwrap();
+    let landed = learned.checkpoints;
     wait_for(d, c, Duration::from_secs(10), |s| {
-        s["checkpoints"].as_u64().unwrap_or(0) > landed
+        s.checkpoints > landed
     });
     drop(feed);
     daemon.0.kill().unwrap();
@@ -398,13 +393,13 @@ fn kill_9_then_resume_continues_replay_from_the_checkpoint() {
         serde_json::from_str(&std::fs::read_to_string(d.join("store/checkpoint.json")).unwrap())
             .unwrap();
     let saved_omega = checkpoint["clocks"][0]["omega"].as_f64().unwrap();
-    assert!((saved_omega / learned["omega"][0].as_f64().unwrap() - 1.0).abs() < 0.05);
+    assert!((saved_omega / learned.omega[0] - 1.0).abs() < 0.05);
 
     let resumed = start_daemon(d, &["daemon", "--config", "rhythm.toml", "--resume"]);
     let c = resumed.control.as_str();
-    let s = wait_for(d, c, Duration::from_secs(10), |s| s["mode"] == "replay");
-    assert_eq!(s["learned"], true);
-    let omega = s["omega"][0].as_f64().unwrap();
+    let s = wait_for(d, c, Duration::from_secs(10), |s| s.mode == "replay");
+    assert!(s.learned);
+    let omega = s.omega[0];
     assert!(
         (omega - saved_omega).abs() < 1e-3,
         "resumed at Ω = {omega}, saved {saved_omega}"
@@ -439,7 +434,7 @@ fn control_is_refused_without_the_key_and_counted() {
         ..
     } = start_daemon(d, &["daemon", "--config", "rhythm.toml"]);
     let c = control.as_str();
-    wait_for(d, c, Duration::from_secs(10), |s| s["mode"] == "learn");
+    wait_for(d, c, Duration::from_secs(10), |s| s.mode == "learn");
     // Unsigned, and signed with the wrong key: no reply, nothing done.
     let unsigned = rhythm(d, &["ctl", "--to", c, "mode", "hold"]);
     assert!(!unsigned.status.success());
@@ -447,10 +442,10 @@ fn control_is_refused_without_the_key_and_counted() {
     let forged = ctl(d, c, &["--key-file", "wrong.hex", "mode", "hold"]);
     assert!(forged.is_err());
     let s = status(d, c);
-    assert_eq!(s["mode"], "learn", "a refused command was acted on");
-    // ports.control = [rx, ok, refused, tx, tx_err]: two refused, the status requests served.
-    let counts = s["ports"]["control"].as_array().unwrap();
-    assert!(counts[2].as_u64().unwrap() >= 2, "{counts:?}");
+    assert_eq!(s.mode, "learn", "a refused command was acted on");
+    // Two refused on the control port, the status requests served.
+    let counts = s.ports.expect("the ports' counts").control;
+    assert!(counts.refused >= 2, "{counts:?}");
     // Replay before anything was learned is refused, with a reason.
     let e = ctl(d, c, &["mode", "replay"]).unwrap_err();
     assert!(e.contains("nothing learned yet"), "{e}");

@@ -3,6 +3,7 @@
 //! logged and counted; who may command and feed the daemon; and `rhythm demo`'s modulation check.
 
 use crate::support::{deaf_port, field, rhythm};
+use rhythm_daemon::status::{LearnerStatus, Status};
 use rhythm_wire::InputSample;
 use serde_json::Value;
 use std::fs::File;
@@ -98,7 +99,7 @@ dir = "store"
     std::fs::write(dir.join("rhythm.toml"), text).unwrap();
 }
 
-pub(crate) fn status(dir: &Path, control: SocketAddr) -> Option<Value> {
+pub(crate) fn status(dir: &Path, control: SocketAddr) -> Option<Status> {
     let to = control.to_string();
     let out = rhythm(
         dir,
@@ -116,8 +117,8 @@ pub(crate) fn wait_for(
     control: SocketAddr,
     limit: Duration,
     what: &str,
-    ready: impl Fn(&Value) -> bool,
-) -> Value {
+    ready: impl Fn(&Status) -> bool,
+) -> Status {
     let start = Instant::now();
     loop {
         let s = status(dir, control);
@@ -175,11 +176,10 @@ fn start(dir: &Path, extra: &str) -> (Addrs, [Proc; 3]) {
     panic!("the daemon could not bind a free joint-state port in five tries");
 }
 
-pub(crate) fn count(s: &Value, path: &[&str]) -> u64 {
-    path.iter()
-        .fold(s, |v, k| &v[*k])
-        .as_u64()
-        .unwrap_or_else(|| panic!("{path:?} in {s}"))
+/// The learner's counters of a status that has them.
+pub(crate) fn learner(s: &Status) -> LearnerStatus {
+    s.learner
+        .unwrap_or_else(|| panic!("no learner's counters in {s}"))
 }
 
 #[test]
@@ -193,29 +193,23 @@ fn the_default_configuration_learns_a_demonstration_in_pixels() {
         Duration::from_secs(60),
         "the clocks to lock",
         |s| {
-            s["locked"]
-                .as_array()
-                .is_some_and(|a| !a.is_empty() && a.iter().all(|l| l == true))
-                && s["learner"]["learned"].as_u64() > Some(200)
-                && s["robot"]["link"] == "up"
+            s.all_locked() && learner(s).learned > 200 && s.link_up()
         },
     );
-    assert_eq!(count(&learned, &["learner", "rejected"]), 0, "{learned}");
+    assert_eq!(learner(&learned).rejected, 0, "{learned}");
     // Each range was learned from the pixels: the synth's figure-8 of ±150 px by ±75 px
     // (± 10 %) about 0 spans half of the normalised range, so the ranges are about ±300 px
     // and ±150 px.
-    let ranges = learned["range"].as_array().unwrap();
-    for (r, half) in ranges.iter().zip([300.0, 150.0]) {
-        let (lo, hi) = (r[0].as_f64().unwrap(), r[1].as_f64().unwrap());
+    for (r, half) in learned.range.iter().zip([300.0, 150.0]) {
+        let [lo, hi] = r.expect("a learned range");
         assert!(
             (0.5 * (hi - lo) / half - 1.0).abs() < 0.2 && (0.5 * (lo + hi)).abs() < 0.1 * half,
-            "range {r} in {learned}"
+            "range {r:?} in {learned}"
         );
     }
-    assert!(count(&learned, &["learner", "settling"]) > 0, "{learned}");
+    assert!(learner(&learned).settling > 0, "{learned}");
     // The robot's state by name.
-    assert!(learned["robot"]["faults"].as_array().unwrap().is_empty());
-    assert!(learned["robot"]["status"].is_array(), "{learned}");
+    assert!(learned.robot.as_ref().unwrap().faults.is_empty(), "{learned}");
 }
 
 #[test]
@@ -237,12 +231,13 @@ dofs = [
         addrs.control,
         Duration::from_secs(30),
         "refused ticks",
-        |s| s["learner"]["why"]["range"].as_u64() > Some(100),
+        |s| s.learner.is_some_and(|l| l.why.range > 100),
     );
-    assert_eq!(count(&s, &["learner", "learned"]), 0, "{s}");
+    let l = learner(&s);
+    assert_eq!(l.learned, 0, "{s}");
     assert_eq!(
-        count(&s, &["learner", "rejected"]),
-        count(&s, &["learner", "why", "range"]) + count(&s, &["learner", "why", "nan"])
+        l.rejected,
+        l.why.range + l.why.nan
     );
     // The log says why and what to do, within a few seconds (it looks every second).
     let start = Instant::now();
@@ -329,11 +324,11 @@ fn input_from_a_source_not_allowed_is_refused_and_counted() {
         addrs.control,
         Duration::from_secs(10),
         "the samples refused",
-        |s| s["input"]["foreign"].as_u64() == Some(50),
+        |s| s.input.is_some_and(|i| i.foreign == 50),
     );
-    let input = &s["ports"]["input"];
-    assert_eq!((input[0].as_u64(), input[1].as_u64()), (Some(50), Some(0)));
-    assert_eq!(s["demo"], "none", "{s}");
+    let input = s.ports.expect("the ports' counts").input;
+    assert_eq!((input.rx, input.ok), (50, 0));
+    assert_eq!(s.demo, "none", "{s}");
 }
 
 #[test]

@@ -3,8 +3,9 @@
 //! /rhythm/demonstration — a RustDDS participant in this process (always), and Cyclone DDS, an
 //! independent implementation, through its Python binding (`RHYTHM_PYTHON`, from `.ci/run`).
 
-use crate::live::{Addrs, Proc, count, logged_line, spawn, start_daemon, wait_for, write_config};
+use crate::live::{Addrs, Proc, learner, logged_line, spawn, start_daemon, wait_for, write_config};
 use crate::support::field;
+use rhythm_daemon::status::Status;
 use rhythm_ros2::msg::{Float64MultiArray, JointState, float64_multi_array_type, joint_state_type};
 use rhythm_ros2::node::{context, topic, topic_name};
 use ros2_client::{NodeName, NodeOptions, QosProfile};
@@ -89,12 +90,18 @@ fn figure8(t: f64) -> [f64; 2] {
     [150.0 * phi.sin(), 75.0 * (2.0 * phi).sin()]
 }
 
-fn all_locked_and_learned(s: &Value) -> bool {
-    s["locked"]
-        .as_array()
-        .is_some_and(|a| !a.is_empty() && a.iter().all(|l| l == true))
-        && s["learner"]["learned"].as_u64() > Some(200)
-        && s["robot"]["link"] == "up"
+fn all_locked_and_learned(s: &Status) -> bool {
+    s.all_locked() && learner(s).learned > 200 && s.link_up()
+}
+
+/// Samples taken over ROS 2, from a status that has the bridge's counters.
+fn ros2_samples(s: &Status) -> u64 {
+    s.ros2.unwrap_or_else(|| panic!("no ROS 2 counters in {s}")).samples
+}
+
+/// Datagrams read on the UDP input port.
+fn udp_input(s: &Status) -> u64 {
+    s.ports.unwrap_or_else(|| panic!("no port counts in {s}")).input.rx
 }
 
 #[test]
@@ -190,12 +197,12 @@ fn a_ros2_participant_on_loopback_sees_the_joints_and_teaches_a_figure8() {
         next += Duration::from_millis(10);
         std::thread::sleep(next.saturating_duration_since(Instant::now()));
     };
-    assert_eq!(count(&learned, &["learner", "rejected"]), 0, "{learned}");
-    assert!(count(&learned, &["ros2", "samples"]) > 200, "{learned}");
+    assert_eq!(learner(&learned).rejected, 0, "{learned}");
+    assert!(ros2_samples(&learned) > 200, "{learned}");
     // Nothing came over the UDP input port: all of it over ROS 2.
-    assert_eq!(learned["ports"]["input"][0], 0, "{learned}");
+    assert_eq!(udp_input(&learned), 0, "{learned}");
     // Ω of the x clock near 2π rad/s (1 Hz).
-    let omega = learned["omega"][0].as_f64().unwrap();
+    let omega = learned.omega[0];
     assert!(
         (omega / std::f64::consts::TAU - 1.0).abs() < 0.1,
         "{learned}"
@@ -277,9 +284,9 @@ fn cyclone_dds_on_loopback_sees_the_joints_and_teaches_a_figure8() {
         "the clocks to lock on Cyclone DDS's figure-8",
         all_locked_and_learned,
     );
-    assert!(count(&learned, &["ros2", "samples"]) > 200, "{learned}");
+    assert!(ros2_samples(&learned) > 200, "{learned}");
     // Nothing came over the UDP input port: all of it over ROS 2.
-    assert_eq!(learned["ports"]["input"][0], 0, "{learned}");
+    assert_eq!(udp_input(&learned), 0, "{learned}");
     // The peer stops publishing once it has seen this file, and reports what it received.
     std::fs::write(d.join("learned"), learned.to_string()).unwrap();
     let mut out = String::new();

@@ -12,6 +12,7 @@ use std::process::{Child, Command, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
+use rhythm_daemon::status::Status;
 use rhythm_feed::synth::{HandMotion, HandParams, Shape};
 use serde_json::{Value, json};
 use tokio_tungstenite::tungstenite::{self, Message, WebSocket};
@@ -135,7 +136,7 @@ impl Cdp {
 }
 
 /// `GET /status` of the page.
-fn status(addr: SocketAddr) -> Value {
+fn status(addr: SocketAddr) -> Status {
     let mut s = TcpStream::connect(addr).unwrap();
     s.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
     write!(s, "GET /status HTTP/1.1\r\nHost: {addr}\r\n\r\n").unwrap();
@@ -143,13 +144,7 @@ fn status(addr: SocketAddr) -> Value {
     s.read_to_string(&mut text).unwrap();
     let (head, body) = text.split_once("\r\n\r\n").expect("an HTTP response");
     assert!(head.starts_with("HTTP/1.1 200"), "{head}");
-    serde_json::from_str(body).expect("status JSON")
-}
-
-fn all_locked(s: &Value) -> bool {
-    s["locked"]
-        .as_array()
-        .is_some_and(|a| !a.is_empty() && a.iter().all(|l| l == true))
+    serde_json::from_str(body).expect("a daemon status")
 }
 
 /// Standard base64 (the screenshot).
@@ -295,7 +290,7 @@ fn a_figure8_drawn_in_chromium_is_learned_replayed_and_modulated() {
         if t >= next_status {
             next_status += 0.5;
             let s = status(addr);
-            if all_locked(&s) {
+            if s.all_locked() {
                 first_lock.get_or_insert(t);
                 locked_since.get_or_insert(t);
             } else {
@@ -311,18 +306,19 @@ fn a_figure8_drawn_in_chromium_is_learned_replayed_and_modulated() {
     let (x, y) = at(drawn);
     cdp.mouse("mouseReleased", x, y, 0);
     let learned = status(addr);
-    assert!(all_locked(&learned), "{learned}");
-    assert_eq!(learned["learned"], true, "{learned}");
-    assert_eq!(learned["mode"], "learn", "{learned}");
+    assert!(learned.all_locked(), "{learned}");
+    assert!(learned.learned, "{learned}");
+    assert_eq!(learned.mode, "learn", "{learned}");
     // The demonstration arrived as a feeder's: no sample refused.
-    assert_eq!(learned["ports"]["input"][2], 0, "{learned}");
+    let ports = learned.ports.expect("the ports' counts");
+    assert_eq!(ports.input.refused, 0, "{learned}");
     // #replay, clicked.
     let (l, t, w, h) = cdp.rect("#replay");
     cdp.click(l + w / 2.0, t + h / 2.0);
     let until = Instant::now() + Duration::from_secs(5);
     let replaying = loop {
         let s = status(addr);
-        if s["mode"] == "replay" {
+        if s.mode == "replay" {
             break s;
         }
         assert!(Instant::now() < until, "not replaying: {s}");
@@ -331,16 +327,15 @@ fn a_figure8_drawn_in_chromium_is_learned_replayed_and_modulated() {
     // The replay runs at the tempo of the last locked periods; the demonstration's own Ω is its
     // mean over the last 2 s drawn (its tempo wanders by ± 5 % over 4 to 20 cycles, and the
     // learner follows it).
-    let base = replaying["omega"][0].as_f64().unwrap();
+    let base = replaying.omega[0];
     let omega_drawn = (motion.phase(drawn) - motion.phase(drawn - 2.0)) / 2.0;
     eprintln!(
         "web e2e: locked {:.1} s after the first stroke, drew {drawn:.1} s; Ω replayed {base} \
-         rad/s, drawn {omega_drawn:.4} rad/s ({:+.2} %); input port {} (rx, ok, refused, tx, \
-         tx_err), {}",
+         rad/s, drawn {omega_drawn:.4} rad/s ({:+.2} %); input port {:?}, {:?}",
         first_lock.unwrap(),
         100.0 * (base / omega_drawn - 1.0),
-        learned["ports"]["input"],
-        learned["input"]
+        ports.input,
+        learned.input
     );
     assert!(
         (base / omega_drawn - 1.0).abs() < 0.05,
@@ -359,7 +354,7 @@ fn a_figure8_drawn_in_chromium_is_learned_replayed_and_modulated() {
     let until = Instant::now() + Duration::from_secs(5);
     let modulated = loop {
         let s = status(addr);
-        let omega = s["omega"][0].as_f64().unwrap_or(0.0);
+        let omega = s.omega.first().copied().unwrap_or(0.0);
         if (omega / want - 1.0).abs() < 0.005 {
             break s;
         }
@@ -369,7 +364,7 @@ fn a_figure8_drawn_in_chromium_is_learned_replayed_and_modulated() {
         );
         std::thread::sleep(Duration::from_millis(100));
     };
-    assert_eq!(modulated["mode"], "replay");
+    assert_eq!(modulated.mode, "replay");
     let until = Instant::now() + Duration::from_secs(5);
     loop {
         let shown = cdp.eval("document.getElementById('replies').textContent");
@@ -388,7 +383,7 @@ fn a_figure8_drawn_in_chromium_is_learned_replayed_and_modulated() {
     }
     eprintln!(
         "web e2e: replay at Ω {base} rad/s; slider ×{factor} → Ω {}",
-        modulated["omega"][0]
+        modulated.omega[0]
     );
 
     // Two seconds of the modulated replay on the page, then the picture.
@@ -437,8 +432,8 @@ fn daemon_web_serves_the_page_and_the_daemons_status() {
         .unwrap();
     let s = status(addr);
     assert_eq!(
-        (s["mode"].as_str(), s["learned"].as_bool()),
-        (Some("learn"), Some(false)),
+        (s.mode.as_str(), s.learned),
+        ("learn", false),
         "{s}"
     );
     // The page itself, with its parts.

@@ -2,14 +2,10 @@
 //! port, the core's state, and the JSON they are printed as (at most one reply text, 1400 bytes).
 
 use rhythm_wire::{DecodeError, ErrorCategory, FaultFlags, StatusFlags};
-use serde_json::{Value, json};
+use serde::{Deserialize, Serialize};
 
 use crate::controller::CoreStatus;
 use rhythm_histogram::{Histogram, Percentiles};
-
-/// What the numbers of a port in the status JSON are, in order (`refused` is the sum of every
-/// refusal class; the classes are logged).
-pub const PORT_FIELDS: &str = "rx,ok,refused,tx,tx_err";
 
 /// Counts of one UDP port's datagrams.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -58,17 +54,6 @@ impl PortCounters {
         ]
         .into_iter()
         .fold(self.framing, u64::saturating_add)
-    }
-
-    /// The counters in the order of [`PORT_FIELDS`].
-    pub fn json(&self) -> Value {
-        json!([
-            self.received,
-            self.accepted,
-            self.refused(),
-            self.sent,
-            self.send_errors
-        ])
     }
 }
 
@@ -229,115 +214,561 @@ pub fn fault_note(bits: u32) -> String {
     )
 }
 
-/// How a DOF's range is shown: [value at −1, value at +1] to 4 significant digits, null
-/// while a learned range settles.
-fn range(r: Option<(f64, f64)>) -> Value {
-    let sig = |x: f64| {
-        format!("{x:.3e}")
-            .parse::<f64>()
-            .ok()
-            .filter(|x| x.is_finite())
-            .map_or(Value::Null, |x| json!(x))
-    };
-    r.map_or(Value::Null, |(lo, hi)| json!([sig(lo), sig(hi)]))
-}
-
-fn round(x: f64, digits: i32) -> Value {
+/// A number rounded to `digits` decimals; NaN (shown as `null`) when it is not finite.
+fn round(x: f64, digits: i32) -> f64 {
     let scale = 10f64.powi(digits);
-    let r = (x * scale).round() / scale;
-    if r.is_finite() { json!(r) } else { Value::Null }
+    (x * scale).round() / scale
 }
 
-/// p50, p90, p99, p99.9 and max in whole µs.
-fn us(p: &Percentiles) -> Value {
-    let f = |ns: u64| ns.saturating_add(500) / 1000;
-    json!([f(p.p50), f(p.p90), f(p.p99), f(p.p999), f(p.max)])
+/// A number to 4 significant digits; NaN (shown as `null`) when it is not finite.
+fn significant(x: f64) -> f64 {
+    format!("{x:.3e}").parse::<f64>().unwrap_or(f64::NAN)
+}
+
+/// Nanoseconds as milliseconds to 0.1 ms.
+fn ms(ns: Option<u64>) -> Option<f64> {
+    ns.map(|ns| round(ns as f64 / 1e6, 1))
+}
+
+/// The status of the daemon as `rhythm ctl status` prints it: the JSON text on the control
+/// socket is this struct, and every reader deserialises it. Counters that are zero are left
+/// out of the text; sections are left out (`None`) when the text would not fit one reply, and
+/// `truncated` says so.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Status {
+    /// The mode (`wire::Mode`'s word).
+    pub mode: String,
+    /// Whether a primitive is learned.
+    pub learned: bool,
+    /// Each clock's frequency (rad/s).
+    #[serde(with = "nullable::seq")]
+    pub omega: Vec<f64>,
+    /// Whether each clock is locked.
+    pub locked: Vec<bool>,
+    /// Each DOF's learning error.
+    #[serde(with = "nullable::seq")]
+    pub learning_error: Vec<f64>,
+    /// Why the learner does or does not consider the movement learned.
+    pub verdict: String,
+    /// Each DOF's goal (the movement's centre).
+    #[serde(with = "nullable::seq")]
+    pub g: Vec<f64>,
+    /// Each DOF's amplitude.
+    #[serde(with = "nullable::seq")]
+    pub r: Vec<f64>,
+    /// Each DOF's range as [value at −1, value at +1] to 4 significant digits; `None` while
+    /// a learned range settles.
+    #[serde(with = "nullable::ranges")]
+    pub range: Vec<Option<[f64; 2]>>,
+    /// Whether the demonstration is present (the input's presence word).
+    pub demo: String,
+    /// Age of the newest input sample (ms).
+    pub input_age_ms: Option<f64>,
+    /// The robot link.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot: Option<RobotStatus>,
+    /// The loop's timing.
+    #[serde(rename = "loop")]
+    pub timing: LoopStatus,
+    /// The learner's counters.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub learner: Option<LearnerStatus>,
+    /// The targets sent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub targets: Option<TargetStatus>,
+    /// How closely the robot follows.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tracking: Option<TrackingStatus>,
+    /// The input's counters.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub input: Option<InputStatus>,
+    /// Each port's datagram counts.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ports: Option<PortsStatus>,
+    /// The recorder's queue.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub record: Option<RecordStatus>,
+    /// Checkpoints written.
+    pub checkpoints: u64,
+    /// The side link to a bridge (the ROS 2 node), when there is one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ros2: Option<Ros2Status>,
+    /// Whether sections were left out to fit one reply.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub truncated: bool,
+}
+
+/// The robot link in [`Status`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RobotStatus {
+    /// The link's state word (`up`, `waiting`, ...).
+    pub link: String,
+    /// Age of the newest joint state (ms).
+    pub age_ms: Option<f64>,
+    /// The robot's status bits that are set, by name.
+    pub status: Vec<String>,
+    /// The robot's latched faults, by name.
+    pub faults: Vec<String>,
+}
+
+/// Percentiles of a duration in whole µs.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Micros {
+    /// Median.
+    pub p50: u64,
+    /// 90th percentile.
+    pub p90: u64,
+    /// 99th percentile.
+    pub p99: u64,
+    /// 99.9th percentile.
+    pub p999: u64,
+    /// Largest.
+    pub max: u64,
+}
+
+impl From<&Percentiles> for Micros {
+    fn from(p: &Percentiles) -> Self {
+        let f = |ns: u64| ns.saturating_add(500) / 1000;
+        Self {
+            p50: f(p.p50),
+            p90: f(p.p90),
+            p99: f(p.p99),
+            p999: f(p.p999),
+            max: f(p.max),
+        }
+    }
+}
+
+impl Micros {
+    /// p50, p90, p99, p99.9 and max, in that order.
+    pub fn five(&self) -> [u64; 5] {
+        [self.p50, self.p90, self.p99, self.p999, self.max]
+    }
+}
+
+/// The loop's timing in [`Status`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct LoopStatus {
+    /// Wake-ups.
+    pub ticks: u64,
+    /// Wake-ups that found later deadlines already passed.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub overruns: u64,
+    /// Deadlines skipped.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub missed: u64,
+    /// Whether the loop runs SCHED_FIFO.
+    pub fifo: bool,
+    /// |Period − nominal|.
+    pub period_err_us: Micros,
+    /// Wake-up after the deadline.
+    pub late_us: Micros,
+    /// Wall time of a tick's work.
+    pub exec_us: Micros,
+    /// CPU time of a tick's work.
+    pub cpu_us: Micros,
+}
+
+/// Why samples were rejected, in [`LearnerStatus`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RejectedStatus {
+    /// Not finite.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub nan: u64,
+    /// Beyond the DOF's range.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub range: u64,
+    /// Refused by the learner.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub learner: u64,
+}
+
+/// The learner's counters in [`Status`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct LearnerStatus {
+    /// Learner steps.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub ticks: u64,
+    /// Steps that learned.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub learned: u64,
+    /// Steps run to catch up.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub catch_up: u64,
+    /// Steps dropped.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub dropped: u64,
+    /// Samples rejected.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub rejected: u64,
+    /// Steps while a learned range settles.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub settling: u64,
+    /// The rejections by class.
+    pub why: RejectedStatus,
+}
+
+/// The targets in [`Status`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct TargetStatus {
+    /// Targets sent.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub sent: u64,
+    /// Targets clamped to a joint's limits.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub limit_clamps: u64,
+    /// Inverse kinematics that did not converge.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub ik_failed: u64,
+    /// Resynchronisations to the robot's position.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub resyncs: u64,
+}
+
+/// Percentiles of a tracking error, in [`TrackingStatus`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TrackingError {
+    /// Median.
+    #[serde(with = "nullable")]
+    pub p50: f64,
+    /// 99th percentile.
+    #[serde(with = "nullable")]
+    pub p99: f64,
+    /// Largest.
+    #[serde(with = "nullable")]
+    pub max: f64,
+}
+
+impl TrackingError {
+    /// Percentiles in thousandths of the unit shown, to 0.01.
+    fn thousandths(p: &Percentiles) -> Self {
+        let f = |x: u64| round(x as f64 / 1e3, 2);
+        Self {
+            p50: f(p.p50),
+            p99: f(p.p99),
+            max: f(p.max),
+        }
+    }
+}
+
+/// How closely the robot follows, in [`Status`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TrackingStatus {
+    /// Joint-space error (mrad).
+    pub joint_mrad: TrackingError,
+    /// Hand error (mm).
+    pub hand_mm: TrackingError,
+}
+
+/// The input's counters in [`Status`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct InputStatus {
+    /// Ticks that held the last sample.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub held: u64,
+    /// Duplicate samples.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub dup: u64,
+    /// Late samples.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub late: u64,
+    /// Samples of an unknown device.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub unknown: u64,
+    /// Restarts of the input's stream.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub restarts: u64,
+    /// Datagrams from a sender that is not allowed.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub foreign: u64,
+}
+
+/// One port's datagram counts in [`PortsStatus`] (`refused` is the sum of every refusal
+/// class; the classes are logged).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct PortStatus {
+    /// Received.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub rx: u64,
+    /// Decoded and taken.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub ok: u64,
+    /// Refused.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub refused: u64,
+    /// Sent.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub tx: u64,
+    /// Sends that failed.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub tx_err: u64,
+}
+
+impl From<&PortCounters> for PortStatus {
+    fn from(c: &PortCounters) -> Self {
+        Self {
+            rx: c.received,
+            ok: c.accepted,
+            refused: c.refused(),
+            tx: c.sent,
+            tx_err: c.send_errors,
+        }
+    }
+}
+
+/// Every port's datagram counts in [`Status`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct PortsStatus {
+    /// The input port.
+    pub input: PortStatus,
+    /// The joint-state port.
+    pub joint_state: PortStatus,
+    /// The control port.
+    pub control: PortStatus,
+}
+
+/// The recorder's queue in [`Status`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RecordStatus {
+    /// Ticks offered.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub ticks: u64,
+    /// Ticks dropped.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub dropped: u64,
+}
+
+/// The bridge's side link in [`Status`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Ros2Status {
+    /// Tick records sent.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub ticks: u64,
+    /// Tick records dropped.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub dropped: u64,
+    /// Samples taken.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub samples: u64,
+    /// Mode switches applied.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub modes: u64,
+    /// Mode switches refused.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub modes_refused: u64,
+}
+
+/// Counters that are zero are left out of the text (and read back as zero), to keep the
+/// status within one reply.
+fn is_zero(n: &u64) -> bool {
+    *n == 0
+}
+
+/// Serde for numbers that are `null` in JSON when they are not finite (NaN when read back).
+mod nullable {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if x.is_finite() {
+            s.serialize_f64(*x)
+        } else {
+            s.serialize_none()
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+    }
+
+    fn show(x: f64) -> Option<f64> {
+        x.is_finite().then_some(x)
+    }
+
+    /// A sequence of such numbers.
+    pub mod seq {
+        use serde::{Deserialize, Deserializer, Serializer};
+
+        pub fn serialize<S: Serializer>(xs: &[f64], s: S) -> Result<S::Ok, S::Error> {
+            s.collect_seq(xs.iter().map(|&x| super::show(x)))
+        }
+
+        pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+            let xs = Vec::<Option<f64>>::deserialize(d)?;
+            Ok(xs.into_iter().map(|x| x.unwrap_or(f64::NAN)).collect())
+        }
+    }
+
+    /// A sequence of optional ranges of such numbers.
+    pub mod ranges {
+        use serde::{Deserialize, Deserializer, Serializer};
+
+        type Range = Option<[f64; 2]>;
+
+        pub fn serialize<S: Serializer>(rs: &[Range], s: S) -> Result<S::Ok, S::Error> {
+            s.collect_seq(
+                rs.iter()
+                    .map(|r| r.map(|[lo, hi]| [super::show(lo), super::show(hi)])),
+            )
+        }
+
+        pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Range>, D::Error> {
+            let rs = Vec::<Option<[Option<f64>; 2]>>::deserialize(d)?;
+            let nan = |x: Option<f64>| x.unwrap_or(f64::NAN);
+            Ok(rs
+                .into_iter()
+                .map(|r| r.map(|[lo, hi]| [nan(lo), nan(hi)]))
+                .collect())
+        }
+    }
+}
+
+impl Status {
+    /// Whether every clock is locked (false without clocks).
+    pub fn all_locked(&self) -> bool {
+        !self.locked.is_empty() && self.locked.iter().all(|&l| l)
+    }
+
+    /// The robot link's word, when the section is there.
+    pub fn link(&self) -> Option<&str> {
+        self.robot.as_ref().map(|r| r.link.as_str())
+    }
+
+    /// Whether the robot link is up.
+    pub fn link_up(&self) -> bool {
+        self.link() == Some("up")
+    }
+
+    /// The JSON text, within one reply text: if it is too long, the least essential sections
+    /// are left out, in this order, and `truncated` says so.
+    pub fn to_text(&self) -> String {
+        let mut status = self.clone();
+        let mut text = status.json();
+        let drops: [fn(&mut Status); 8] = [
+            |s| s.ros2 = None,
+            |s| s.input = None,
+            |s| s.tracking = None,
+            |s| s.learner = None,
+            |s| s.targets = None,
+            |s| s.record = None,
+            |s| s.ports = None,
+            |s| s.robot = None,
+        ];
+        for drop in drops {
+            if text.len() <= rhythm_wire::TEXT_CAPACITY {
+                break;
+            }
+            drop(&mut status);
+            status.truncated = true;
+            text = status.json();
+        }
+        text
+    }
+
+    fn json(&self) -> String {
+        serde_json::to_string(self).unwrap_or_else(|e| format!("{{\"error\":\"{e}\"}}"))
+    }
+}
+
+/// The JSON text, whole (`to_text` is the one that fits a reply).
+impl std::fmt::Display for Status {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.json())
+    }
 }
 
 impl LoopReport {
-    /// The status JSON; `control` and `checkpoints` are the I/O side's figures.
-    pub fn to_json(&self, control: &PortCounters, checkpoints: u64) -> String {
+    /// The status; `control` and `checkpoints` are the I/O side's figures.
+    pub fn status(&self, control: &PortCounters, checkpoints: u64) -> Status {
         let c = &self.core;
-        let ms = |ns: Option<u64>| ns.map_or(Value::Null, |ns| round(ns as f64 / 1e6, 1));
         let counters = &c.counters;
-        let value = json!({
-            "mode": c.mode.as_str(),
-            "learned": c.learned,
-            "omega": c.omega[..c.n_clocks].iter().map(|&w| round(w, 4)).collect::<Vec<_>>(),
-            "locked": &c.locked[..c.n_clocks],
-            "learning_error": c.learning_error[..c.n_dof].iter().map(|&e| round(e, 4)).collect::<Vec<_>>(),
-            "verdict": c.verdict,
-            "g": c.g[..c.n_dof].iter().map(|&g| round(g, 3)).collect::<Vec<_>>(),
-            "r": c.r[..c.n_dof].iter().map(|&r| round(r, 3)).collect::<Vec<_>>(),
-            "range": c.range[..c.n_dof].iter().map(|&r| range(r)).collect::<Vec<_>>(),
-            "demo": c.presence.as_str(),
-            "input_age_ms": ms(c.input_age_ns),
-            "robot": {
-                "link": c.link.as_str(), "age_ms": ms(c.joint_state_age_ns),
-                "status": status_names(c.robot_status), "faults": fault_names(c.robot_faults),
+        let rounded = |xs: &[f64], digits| xs.iter().map(|&x| round(x, digits)).collect();
+        Status {
+            mode: c.mode.as_str().to_owned(),
+            learned: c.learned,
+            omega: rounded(&c.omega[..c.n_clocks], 4),
+            locked: c.locked[..c.n_clocks].to_vec(),
+            learning_error: rounded(&c.learning_error[..c.n_dof], 4),
+            verdict: c.verdict.to_owned(),
+            g: rounded(&c.g[..c.n_dof], 3),
+            r: rounded(&c.r[..c.n_dof], 3),
+            range: c.range[..c.n_dof]
+                .iter()
+                .map(|r| r.map(|(lo, hi)| [significant(lo), significant(hi)]))
+                .collect(),
+            demo: c.presence.as_str().to_owned(),
+            input_age_ms: ms(c.input_age_ns),
+            robot: Some(RobotStatus {
+                link: c.link.as_str().to_owned(),
+                age_ms: ms(c.joint_state_age_ns),
+                status: status_names(c.robot_status),
+                faults: fault_names(c.robot_faults),
+            }),
+            timing: LoopStatus {
+                ticks: self.timing.ticks,
+                overruns: self.timing.overruns,
+                missed: self.timing.missed,
+                fifo: self.fifo,
+                period_err_us: (&self.timing.period_error).into(),
+                late_us: (&self.timing.lateness).into(),
+                exec_us: (&self.timing.exec).into(),
+                cpu_us: (&self.timing.exec_cpu).into(),
             },
-            "loop": {
-                "ticks": self.timing.ticks, "overruns": self.timing.overruns,
-                "missed": self.timing.missed, "fifo": self.fifo,
-                "period_err_us": us(&self.timing.period_error), "late_us": us(&self.timing.lateness),
-                "exec_us": us(&self.timing.exec), "cpu_us": us(&self.timing.exec_cpu),
-            },
-            "learner": {
-                "ticks": counters.learner_ticks, "learned": counters.learned_ticks,
-                "catch_up": counters.catch_up_ticks, "dropped": counters.dropped_ticks,
-                "rejected": counters.rejected_samples, "settling": counters.settling_ticks,
-                "why": {"nan": counters.rejected_not_finite, "range": counters.rejected_beyond_range,
-                        "learner": counters.rejected_by_learner},
-            },
-            "targets": {
-                "sent": counters.targets, "limit_clamps": counters.limit_clamps,
-                "ik_failed": counters.ik_unconverged, "resyncs": counters.resyncs,
-            },
-            "tracking": {
-                "joint_mrad": [round(c.tracking_joint_urad.p50 as f64 / 1e3, 2), round(c.tracking_joint_urad.p99 as f64 / 1e3, 2), round(c.tracking_joint_urad.max as f64 / 1e3, 2)],
-                "hand_mm": [round(c.tracking_hand_um.p50 as f64 / 1e3, 2), round(c.tracking_hand_um.p99 as f64 / 1e3, 2), round(c.tracking_hand_um.max as f64 / 1e3, 2)],
-            },
-            "input": {
-                "held": c.input.held, "dup": c.input.duplicates, "late": c.input.late,
-                "unknown": c.input.unknown_device, "restarts": c.input.restarts,
-                "foreign": self.input.foreign,
-            },
-            "ports": {
-                "input": self.input.json(), "joint_state": self.robot.json(),
-                "control": control.json(),
-            },
-            "record": {"ticks": self.record_sent, "dropped": self.record_dropped},
-            "checkpoints": checkpoints,
-        });
-        let mut value = value;
-        if let (Some(t), Some(object)) = (self.tap, value.as_object_mut()) {
-            object.insert(
-                "ros2".to_owned(),
-                json!({"ticks": t.sent, "dropped": t.dropped, "samples": t.samples,
-                       "modes": [t.modes, t.modes_refused]}),
-            );
+            learner: Some(LearnerStatus {
+                ticks: counters.learner_ticks,
+                learned: counters.learned_ticks,
+                catch_up: counters.catch_up_ticks,
+                dropped: counters.dropped_ticks,
+                rejected: counters.rejected_samples,
+                settling: counters.settling_ticks,
+                why: RejectedStatus {
+                    nan: counters.rejected_not_finite,
+                    range: counters.rejected_beyond_range,
+                    learner: counters.rejected_by_learner,
+                },
+            }),
+            targets: Some(TargetStatus {
+                sent: counters.targets,
+                limit_clamps: counters.limit_clamps,
+                ik_failed: counters.ik_unconverged,
+                resyncs: counters.resyncs,
+            }),
+            tracking: Some(TrackingStatus {
+                joint_mrad: TrackingError::thousandths(&c.tracking_joint_urad),
+                hand_mm: TrackingError::thousandths(&c.tracking_hand_um),
+            }),
+            input: Some(InputStatus {
+                held: c.input.held,
+                dup: c.input.duplicates,
+                late: c.input.late,
+                unknown: c.input.unknown_device,
+                restarts: c.input.restarts,
+                foreign: self.input.foreign,
+            }),
+            ports: Some(PortsStatus {
+                input: (&self.input).into(),
+                joint_state: (&self.robot).into(),
+                control: control.into(),
+            }),
+            record: Some(RecordStatus {
+                ticks: self.record_sent,
+                dropped: self.record_dropped,
+            }),
+            checkpoints,
+            ros2: self.tap.map(|t| Ros2Status {
+                ticks: t.sent,
+                dropped: t.dropped,
+                samples: t.samples,
+                modes: t.modes,
+                modes_refused: t.modes_refused,
+            }),
+            truncated: false,
         }
-        fit(value)
     }
-}
 
-/// The JSON text of `value`, within one reply text: if it is too long, the least essential
-/// sections are left out, in this order, and `"truncated": true` says so.
-fn fit(mut value: Value) -> String {
-    let mut text = value.to_string();
-    for section in [
-        "ros2", "input", "tracking", "learner", "targets", "record", "ports", "robot",
-    ] {
-        if text.len() <= rhythm_wire::TEXT_CAPACITY {
-            break;
-        }
-        if let Some(object) = value.as_object_mut() {
-            object.remove(section);
-            object.insert("truncated".to_owned(), Value::Bool(true));
-        }
-        text = value.to_string();
+    /// The status JSON text, within one reply; see [`Status::to_text`].
+    pub fn to_json(&self, control: &PortCounters, checkpoints: u64) -> String {
+        self.status(control, checkpoints).to_text()
     }
-    text
 }
 
 #[cfg(test)]
@@ -346,8 +777,9 @@ mod tests {
     use crate::config::MAX_DOF;
     use crate::controller::{Counters, LinkState};
     use crate::input::{InputCounters, Presence};
+    use serde_json::{Value, json};
 
-    fn report(n_dof: usize, big: u64, second: u64, bits: (u32, u32)) -> LoopReport {
+    pub(super) fn report(n_dof: usize, big: u64, second: u64, bits: (u32, u32)) -> LoopReport {
         let pct = Percentiles {
             count: big,
             p50: second,
@@ -465,8 +897,8 @@ mod tests {
     #[test]
     fn the_largest_status_fits_one_reply() {
         // Two DOF (the default task space), nine-digit counters (115 days at 100 Hz) in every
-        // field, durations of a second, every defined status and fault bit: everything fits
-        // but the input section's details.
+        // field, durations of a second, every defined status and fault bit: the details give
+        // way, the robot's faults and the loop's timing stay.
         let big = 999_999_999u64;
         let all = (StatusFlags::ALL.bits(), FaultFlags::ALL.bits());
         let text = report(2, big, 999_999_999, all).to_json(&PortCounters::default(), big);
@@ -480,15 +912,16 @@ mod tests {
         assert_eq!(v["robot"]["faults"][2], "CLOCK_SLIP");
         assert_eq!(v["robot"]["status"][5], "AWAITING_TARGET");
         assert_eq!(v["range"][1], json!([-32770.0, 32770.0]));
-        assert_eq!(v["learner"]["why"]["range"], big);
-        assert_eq!(v["tracking"]["hand_mm"][0], 1000.0);
+        assert_eq!(v["loop"]["late_us"]["p999"], 1_000_000);
         assert!(v["input"].is_null() && v["truncated"] == true, "{text}");
-        // With ordinary counters, everything.
-        let text = report(3, 99_999, 999_999_999, all).to_json(&PortCounters::default(), 99_999);
+        // A quarter of an hour at 100 Hz with millisecond durations and a fault: everything.
+        let fault = (0, FaultFlags::WATCHDOG.bits());
+        let text = report(2, 99_999, 1_234_567, fault).to_json(&PortCounters::default(), 99);
         let v: Value = serde_json::from_str(&text).unwrap();
         assert!(
             v.get("truncated").is_none() && v["input"]["foreign"] == 99_999,
-            "{text}"
+            "{} bytes: {text}",
+            text.len()
         );
         // Eight DOF: the least essential details give way, never the robot's faults.
         let text = report(MAX_DOF, big, 999_999_999, all).to_json(&PortCounters::default(), big);
@@ -510,6 +943,23 @@ mod tests {
             (v["truncated"].as_bool(), v["mode"].as_str()),
             (Some(true), Some("replay"))
         );
-        assert!(v["loop"]["exec_us"].is_array());
+        assert!(v["loop"]["exec_us"].is_object());
+        let back: Status = serde_json::from_str(&text).unwrap();
+        assert!(back.truncated && back.robot.is_none() && back.timing.exec_us.max > 0);
+    }
+
+    #[test]
+    fn the_status_reads_back_as_it_was_sent() {
+        let mut r = report(2, 99_999, 1_234_567, (0, FaultFlags::WATCHDOG.bits()));
+        r.core.g[1] = f64::NAN;
+        r.core.range[0] = None;
+        let status = r.status(&PortCounters::default(), 7);
+        let back: Status = serde_json::from_str(&status.to_text()).unwrap();
+        assert!(back.g[1].is_nan() && back.range[0].is_none(), "{back:?}");
+        assert_eq!(back.timing.late_us.five(), [1235; 5]);
+        assert_eq!(back.robot.as_ref().unwrap().faults, ["WATCHDOG"]);
+        assert_eq!(back.ports.unwrap().input.refused, 6 * 99_999);
+        assert_eq!((back.checkpoints, back.link()), (7, Some("waiting")));
+        assert!(!back.truncated && !back.all_locked());
     }
 }

@@ -2,6 +2,7 @@
 //! joint server's final report, the probe, the feeder and `/proc`, as one JSON document, with the
 //! bounds it was judged by.
 
+use rhythm_daemon::status::{Micros, PortStatus, Status, TrackingError};
 use serde::Serialize;
 use serde_json::Value;
 
@@ -138,10 +139,10 @@ pub struct Robot {
     pub clamped_velocity: u64,
     /// Targets the daemon's final limit check changed.
     pub daemon_limit_clamps: u64,
-    /// The daemon's tracking error: joint (mrad) and hand (mm), p50, p99, max.
-    pub tracking_joint_mrad: Value,
+    /// The daemon's tracking error: joint (mrad), p50, p99, max.
+    pub tracking_joint_mrad: Option<TrackingError>,
     /// Hand error (mm), p50, p99, max.
-    pub tracking_hand_mm: Value,
+    pub tracking_hand_mm: Option<TrackingError>,
     /// The joint server's largest per-joint RMS and maximum error (mrad).
     pub servo_error_mrad: [f64; 2],
     /// Contacts with a hard stop.
@@ -267,7 +268,7 @@ pub struct Report {
     /// Checkpoints the daemon wrote.
     pub checkpoints: u64,
     /// The daemon's last status, as it gave it.
-    pub daemon_status: Value,
+    pub daemon_status: Option<Status>,
     /// The joint server's final report, as it gave it.
     pub sim_report: Value,
 }
@@ -277,8 +278,8 @@ pub struct Report {
 pub struct Collected {
     /// Set-up.
     pub run: RunInfo,
-    /// The daemon's last status (`Null` if it did not answer).
-    pub status: Value,
+    /// The daemon's last status (`None` if it did not answer).
+    pub status: Option<Status>,
     /// The joint server's final report (`Null` if there is none).
     pub sim: Value,
     /// The probe.
@@ -303,13 +304,14 @@ fn count(v: &Value, path: &str) -> u64 {
     at(v, path).as_u64().unwrap_or(0)
 }
 
-fn five(v: &Value, path: &str) -> [f64; 5] {
-    let a = at(v, path);
-    std::array::from_fn(|i| a[i].as_f64().unwrap_or(f64::NAN))
+/// A port's counts in the daemon's status (zero when the status or its section is missing).
+fn port(status: Option<&Status>, pick: fn(&rhythm_daemon::status::PortsStatus) -> PortStatus) -> PortStatus {
+    status.and_then(|s| s.ports.as_ref()).map(pick).unwrap_or_default()
 }
 
-fn port(v: &Value, name: &str, field: usize) -> u64 {
-    at(v, "ports")[name][field].as_u64().unwrap_or(0)
+/// Percentiles as figures (NaN when the status is missing).
+fn five(m: Option<&Micros>) -> [f64; 5] {
+    m.map_or([f64::NAN; 5], |m| m.five().map(|x| x as f64))
 }
 
 fn us(ns: u64) -> f64 {
@@ -324,18 +326,19 @@ fn fraction(part: u64, all: u64) -> f64 {
     }
 }
 
-fn loop_figures(status: &Value) -> LoopFigures {
-    let (ticks, missed) = (count(status, "loop.ticks"), count(status, "loop.missed"));
+fn loop_figures(status: Option<&Status>) -> LoopFigures {
+    let t = status.map(|s| &s.timing);
+    let (ticks, missed) = (t.map_or(0, |t| t.ticks), t.map_or(0, |t| t.missed));
     LoopFigures {
         ticks,
-        overruns: count(status, "loop.overruns"),
+        overruns: t.map_or(0, |t| t.overruns),
         missed,
         missed_fraction: fraction(missed, ticks + missed),
-        fifo: at(status, "loop.fifo").as_bool().unwrap_or(false),
-        period_err_us: five(status, "loop.period_err_us"),
-        late_us: five(status, "loop.late_us"),
-        exec_us: five(status, "loop.exec_us"),
-        cpu_us: five(status, "loop.cpu_us"),
+        fifo: t.is_some_and(|t| t.fifo),
+        period_err_us: five(t.map(|t| &t.period_err_us)),
+        late_us: five(t.map(|t| &t.late_us)),
+        exec_us: five(t.map(|t| &t.exec_us)),
+        cpu_us: five(t.map(|t| &t.cpu_us)),
     }
 }
 
@@ -358,7 +361,7 @@ fn probe_figures(p: &ProbeReport) -> ProbeFigures {
     }
 }
 
-fn links(status: &Value, sim: &Value, feed: &FeedCounts) -> Links {
+fn links(status: Option<&Status>, sim: &Value, feed: &FeedCounts) -> Links {
     let sim_rejected = ["framing", "version", "value", "wrong_peer", "wrong_kind"]
         .iter()
         .map(|k| count(sim, &format!("rejected.{k}")))
@@ -367,20 +370,23 @@ fn links(status: &Value, sim: &Value, feed: &FeedCounts) -> Links {
         let v = at(sim, &format!("injected.{side}"));
         (!v.is_null()).then(|| v.clone())
     };
-    let input_received = port(status, "input", 0);
+    let input_port = port(status, |p| p.input);
+    let counters = status.and_then(|s| s.input);
+    let rejected = status.and_then(|s| s.learner).map_or(0, |l| l.rejected);
     let input = Link {
         sent: feed.sent,
-        received: input_received,
-        accepted: Some(port(status, "input", 1)),
-        late: Some(count(status, "input.late")),
-        dropped: feed.injected.dropped + feed.sent.saturating_sub(input_received),
-        rejected: port(status, "input", 2) + count(status, "learner.rejected"),
-        duplicates: Some(count(status, "input.dup")),
+        received: input_port.rx,
+        accepted: Some(input_port.ok),
+        late: Some(counters.map_or(0, |i| i.late)),
+        dropped: feed.injected.dropped + feed.sent.saturating_sub(input_port.rx),
+        rejected: input_port.refused + rejected,
+        duplicates: Some(counters.map_or(0, |i| i.dup)),
         out_of_order: None,
         injected: serde_json::to_value(feed.injected).ok(),
     };
     let targets_in = injected("targets");
-    let targets_sent = port(status, "joint_state", 3);
+    let joint_port = port(status, |p| p.joint_state);
+    let targets_sent = joint_port.tx;
     let targets_received = targets_in
         .as_ref()
         .map_or(count(sim, "targets.received"), |v| count(v, "offered"))
@@ -398,17 +404,17 @@ fn links(status: &Value, sim: &Value, feed: &FeedCounts) -> Links {
     };
     let states_in = injected("states");
     let states_sent = count(sim, "states_sent");
-    let states_received = port(status, "joint_state", 0);
+    let states_received = joint_port.rx;
     let states = Link {
         sent: states_sent,
         received: states_received,
-        accepted: Some(port(status, "joint_state", 1)),
+        accepted: Some(joint_port.ok),
         // The daemon counts stale states (reordered or duplicated) but its status has no room
         // to report them.
         late: None,
         dropped: states_in.as_ref().map_or(0, |v| count(v, "dropped"))
             + states_sent.saturating_sub(states_received),
-        rejected: port(status, "joint_state", 2),
+        rejected: joint_port.refused,
         duplicates: None,
         out_of_order: None,
         injected: states_in,
@@ -421,7 +427,7 @@ fn links(status: &Value, sim: &Value, feed: &FeedCounts) -> Links {
     }
 }
 
-fn robot(status: &Value, sim: &Value) -> Robot {
+fn robot(status: Option<&Status>, sim: &Value) -> Robot {
     let worst = |key: &str| {
         at(sim, key)
             .as_array()
@@ -432,9 +438,9 @@ fn robot(status: &Value, sim: &Value) -> Robot {
         success_rate: at(sim, "success_rate").as_f64(),
         clamped_position: count(sim, "targets.clamped_position"),
         clamped_velocity: count(sim, "targets.clamped_velocity"),
-        daemon_limit_clamps: count(status, "targets.limit_clamps"),
-        tracking_joint_mrad: at(status, "tracking.joint_mrad").clone(),
-        tracking_hand_mm: at(status, "tracking.hand_mm").clone(),
+        daemon_limit_clamps: status.and_then(|s| s.targets).map_or(0, |t| t.limit_clamps),
+        tracking_joint_mrad: status.and_then(|s| s.tracking).map(|t| t.joint_mrad),
+        tracking_hand_mm: status.and_then(|s| s.tracking).map(|t| t.hand_mm),
         servo_error_mrad: [worst("tracking_rms"), worst("tracking_max")],
         hard_stop_hits: count(sim, "hard_stop_hits"),
         faults: at(sim, "faults").clone(),
@@ -445,10 +451,10 @@ fn robot(status: &Value, sim: &Value) -> Robot {
 impl Report {
     /// The report of a run, judged.
     pub fn new(c: Collected) -> Report {
-        let daemon_loop = loop_figures(&c.status);
+        let daemon_loop = loop_figures(c.status.as_ref());
         let probe = probe_figures(&c.probe);
-        let links = links(&c.status, &c.sim, &c.feed);
-        let robot = robot(&c.status, &c.sim);
+        let links = links(c.status.as_ref(), &c.sim, &c.feed);
+        let robot = robot(c.status.as_ref(), &c.sim);
         let target_drop_ratio = links
             .targets
             .injected
@@ -505,7 +511,7 @@ impl Report {
             learning: c.learning,
             commands: c.commands,
             memory: c.memory,
-            checkpoints: count(&c.status, "checkpoints"),
+            checkpoints: c.status.as_ref().map_or(0, |s| s.checkpoints),
             daemon_status: c.status,
             sim_report: c.sim,
         }
@@ -547,21 +553,27 @@ mod tests {
     use rhythm_histogram::Percentiles;
     use serde_json::json;
 
-    fn status() -> Value {
-        json!({
-            "omega": [6.3], "locked": [true],
+    fn status() -> Option<Status> {
+        let us = |[p50, p90, p99, p999, max]: [u64; 5]| json!({"p50": p50, "p90": p90, "p99": p99, "p999": p999, "max": max});
+        let port = |[rx, ok, refused, tx, tx_err]: [u64; 5]| json!({"rx": rx, "ok": ok, "refused": refused, "tx": tx, "tx_err": tx_err});
+        let s = json!({
+            "mode": "learn", "learned": true, "omega": [6.3], "locked": [true],
+            "learning_error": [0.01], "verdict": "locked", "g": [0.0], "r": [1.0], "range": [null],
+            "demo": "present", "input_age_ms": 1.0,
             "loop": {"ticks": 5990, "overruns": 7, "missed": 10, "fifo": true,
-                     "period_err_us": [1, 20, 900, 9000, 30000], "late_us": [1, 30, 800, 9000, 30000],
-                     "exec_us": [60, 90, 150, 190, 400], "cpu_us": [55, 85, 140, 180, 390]},
-            "learner": {"rejected": 1},
-            "targets": {"limit_clamps": 0, "sent": 5990},
-            "tracking": {"joint_mrad": [3.0, 8.0, 20.0], "hand_mm": [0.5, 1.0, 4.0]},
+                     "period_err_us": us([1, 20, 900, 9000, 30000]), "late_us": us([1, 30, 800, 9000, 30000]),
+                     "exec_us": us([60, 90, 150, 190, 400]), "cpu_us": us([55, 85, 140, 180, 390])},
+            "learner": {"rejected": 1, "why": {}},
+            "targets": {"sent": 5990},
+            "tracking": {"joint_mrad": {"p50": 3.0, "p99": 8.0, "max": 20.0},
+                         "hand_mm": {"p50": 0.5, "p99": 1.0, "max": 4.0}},
             "input": {"late": 3, "dup": 60},
-            "ports": {"input": [5700, 5699, 1, 0, 0], "joint_state": [5600, 5598, 2, 5990, 0],
-                      "control": [30, 30, 0, 0, 0]},
-            "robot": {"link": "up"},
+            "ports": {"input": port([5700, 5699, 1, 0, 0]), "joint_state": port([5600, 5598, 2, 5990, 0]),
+                      "control": port([30, 30, 0, 0, 0])},
+            "robot": {"link": "up", "age_ms": 1.0, "status": [], "faults": []},
             "checkpoints": 14,
-        })
+        });
+        Some(serde_json::from_value(s).unwrap())
     }
 
     fn sim() -> Value {
@@ -693,7 +705,7 @@ mod tests {
     #[test]
     fn a_run_without_figures_breaks_its_bounds() {
         let mut c = collected();
-        c.status = Value::Null;
+        c.status = None;
         c.sim = Value::Null;
         c.completed = false;
         let r = Report::new(c);

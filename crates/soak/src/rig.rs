@@ -8,6 +8,7 @@ use std::time::{Duration, Instant};
 
 use rhythm_daemon::DaemonConfig;
 use rhythm_daemon::client;
+use rhythm_daemon::status::Status;
 use rhythm_daemon::config::{ArmName, DofSource, Space};
 use rhythm_learner::LearnerParams;
 use rhythm_wire::{Command, ControlKey, ReplyCode};
@@ -180,14 +181,17 @@ impl Control {
         }
     }
 
-    /// The daemon's status JSON.
-    pub fn status(&self) -> Option<Value> {
-        self.status_of(self.daemon)
+    /// The daemon's status.
+    pub fn status(&self) -> Option<Status> {
+        match self.ask(self.daemon, Command::Status)? {
+            (ReplyCode::Ok, text) => serde_json::from_str(&text).ok(),
+            _ => None,
+        }
     }
 
     /// Polls the daemon's status every 100 ms until `ready` holds; the last status, or `None`
     /// after `limit`.
-    pub fn wait_for(&self, limit: Duration, ready: impl Fn(&Value) -> bool) -> Option<Value> {
+    pub fn wait_for(&self, limit: Duration, ready: impl Fn(&Status) -> bool) -> Option<Status> {
         let until = Instant::now() + limit;
         loop {
             if let Some(s) = self.status()
@@ -201,18 +205,6 @@ impl Control {
             std::thread::sleep(Duration::from_millis(100));
         }
     }
-}
-
-/// Whether every clock in a daemon status is locked.
-pub fn all_locked(status: &Value) -> bool {
-    status["locked"]
-        .as_array()
-        .is_some_and(|a| !a.is_empty() && a.iter().all(|l| l.as_bool() == Some(true)))
-}
-
-/// Whether a daemon status says the robot link is up.
-pub fn link_up(status: &Value) -> bool {
-    status["robot"]["link"].as_str() == Some("up")
 }
 
 #[cfg(test)]
@@ -240,14 +232,10 @@ mod tests {
     }
 
     #[test]
-    fn free_ports_are_distinct_and_a_status_needs_its_fields() {
+    fn free_ports_are_distinct() {
         let p = Ports::free().unwrap();
         let all = [p.input, p.control, p.joint_state, p.robot];
         assert!(all.iter().all(|&a| a != 0));
         assert!((1..4).all(|i| !all[..i].contains(&all[i])));
-        let s = serde_json::json!({"locked": [true, true], "robot": {"link": "up"}});
-        assert!(all_locked(&s) && link_up(&s));
-        let s = serde_json::json!({"locked": [], "robot": {"link": "lost"}});
-        assert!(!all_locked(&s) && !link_up(&s));
     }
 }

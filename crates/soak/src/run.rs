@@ -10,6 +10,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use rhythm_daemon::DaemonConfig;
+use rhythm_daemon::status::Status;
 use rhythm_feed::synth::{HandMotion, HandParams, Shape};
 use rhythm_learner::LearnerParams;
 use rhythm_wire::{Command, Mode, Modulation, ReplyCode};
@@ -23,7 +24,7 @@ use crate::profile::{Profile, Seeds};
 use crate::report::{
     Collected, CommandRecord, Commands, Growth, LearningPhase, Memories, Report, RunInfo,
 };
-use crate::rig::{self, Control, Ports, all_locked};
+use crate::rig::{self, Control, Ports};
 /// A learning phase ends once every clock has stayed locked this long, after at least
 /// [`MIN_LEARN`] of learning.
 const STEADY: Duration = Duration::from_secs(3);
@@ -100,12 +101,6 @@ fn load_average() -> Option<f64> {
         .ok()
 }
 
-fn floats(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .map(|a| a.iter().filter_map(Value::as_f64).collect())
-        .unwrap_or_default()
-}
-
 /// The processes of a running soak, stopped in order however the soak ends.
 struct Rig {
     load: Option<Child>,
@@ -178,12 +173,12 @@ impl Soak<'_> {
             eprintln!(
                 "soak: {:>5.0} s  mode {}  ticks {}  missed {}  cpu_us p99.9 {}  late_us p99 {}  link {}",
                 self.seconds(),
-                s["mode"].as_str().unwrap_or("?"),
-                s["loop"]["ticks"],
-                s["loop"]["missed"],
-                s["loop"]["cpu_us"][3],
-                s["loop"]["late_us"][2],
-                s["robot"]["link"].as_str().unwrap_or("?"),
+                s.mode,
+                s.timing.ticks,
+                s.timing.missed,
+                s.timing.cpu_us.p999,
+                s.timing.late_us.p99,
+                s.link().unwrap_or("?"),
             );
         }
     }
@@ -241,7 +236,7 @@ impl Soak<'_> {
         let timeout = from + self.opts.lock_timeout;
         let demo_omega = std::f64::consts::TAU * self.opts.demo_hz;
         let mut locked_since: Option<Instant> = None;
-        let mut last: Option<Value> = None;
+        let mut last: Option<Status> = None;
         let locked = loop {
             if !self.wait_until(Instant::now() + Duration::from_millis(250)) {
                 break false;
@@ -250,7 +245,7 @@ impl Soak<'_> {
                 continue;
             };
             let now = Instant::now();
-            if all_locked(&s) {
+            if s.all_locked() {
                 locked_since.get_or_insert(now);
             } else {
                 locked_since = None;
@@ -263,13 +258,10 @@ impl Soak<'_> {
                 break false;
             }
         };
-        let omega = last
+        let omega = last.as_ref().and_then(|s| s.omega.first().copied());
+        let g = last
             .as_ref()
-            .and_then(|s| floats(&s["omega"]).first().copied());
-        let g = last.as_ref().map_or(0.0, |s| {
-            let g = floats(&s["g"]);
-            g.iter().sum::<f64>() / g.len().max(1) as f64
-        });
+            .map_or(0.0, |s| s.g.iter().sum::<f64>() / s.g.len().max(1) as f64);
         if let (true, Some(w)) = (locked, omega) {
             self.reference = (w, g);
         }
@@ -415,7 +407,7 @@ fn wait_up(rig: &mut Rig, control: &Control, out: &Path) -> Result<(), SoakError
                 )));
             }
         }
-        if control.status().is_some_and(|s| rig::link_up(&s)) {
+        if control.status().is_some_and(|s| s.link_up()) {
             return Ok(());
         }
         if Instant::now() > up_by {
@@ -515,9 +507,7 @@ fn finish(
 ) -> Result<Report, SoakError> {
     let opts = soak.opts;
     let alive = !soak.stopped() || soak.problem.as_deref() == Some("interrupted");
-    let status = (0..3)
-        .find_map(|_| soak.control.status())
-        .unwrap_or(Value::Null);
+    let status = (0..3).find_map(|_| soak.control.status());
     let ran_s = soak.seconds();
     let probe = soak
         .rig
@@ -539,7 +529,7 @@ fn finish(
         }
         None => Default::default(),
     };
-    let mut clean = alive && !status.is_null();
+    let mut clean = alive && status.is_some();
     if let Some(mut daemon) = soak.rig.daemon.take() {
         let answered = soak.control.ask(soak.control.daemon, Command::Shutdown);
         match daemon.wait_exit(Duration::from_secs(15)) {

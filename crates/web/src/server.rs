@@ -163,7 +163,7 @@ async fn poll_status(shared: Arc<Shared>) {
         let control = shared.control.clone();
         let status = tokio::task::spawn_blocking(move || control.status()).await;
         let message = match status {
-            Ok(Ok(text)) => match serde_json::from_str::<Value>(&text) {
+            Ok(Ok(text)) => match serde_json::from_str::<rhythm_daemon::status::Status>(&text) {
                 Ok(v) => json!({ "type": "status", "status": v }),
                 Err(e) => json!({ "type": "status", "status": null, "error": e.to_string() }),
             },

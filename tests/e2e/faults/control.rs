@@ -9,8 +9,8 @@
 //! the unit tests of `crates/daemon/src/control.rs`.
 
 use super::{Run, port};
+use rhythm_daemon::status::Status;
 use rhythm_wire::{Command, Control, ControlKey, MAX_DATAGRAM, Message, Mode, Reply};
-use serde_json::Value;
 use std::net::UdpSocket;
 use std::time::Duration;
 
@@ -37,9 +37,9 @@ fn send(run: &Run, socket: &UdpSocket, bytes: &[u8], wait: Duration) -> Option<R
 }
 
 /// `[received, accepted, refused]` of the control port.
-fn control(status: &Value) -> [u64; 3] {
+fn control(status: &Status) -> [u64; 3] {
     let p = port(status, "control");
-    [p[0], p[1], p[2]]
+    [p.rx, p.ok, p.refused]
 }
 
 /// Sends a datagram the daemon must refuse: no reply, the refused count up by exactly one, the
@@ -56,14 +56,14 @@ fn refused(run: &Run, what: &str, socket: &UdpSocket, datagram: impl FnOnce() ->
     // A status reply counts its own request: between the two, the forged datagram and `after`'s.
     assert_eq!(ok1 - ok0, 1, "{what}: accepted count");
     assert_eq!(rx1 - rx0, 2, "{what}: received count");
-    assert_eq!(after["mode"], before["mode"], "{what}: acted on");
+    assert_eq!(after.mode, before.mode, "{what}: acted on");
 }
 
 /// Sends a datagram the daemon must serve: an `Ok` reply, and then the mode `mode`.
 fn served(run: &Run, socket: &UdpSocket, bytes: &[u8], mode: &str) {
     let reply = send(run, socket, bytes, Duration::from_secs(2)).expect("a reply");
     assert_eq!(reply.code, rhythm_wire::ReplyCode::Ok, "{reply:?}");
-    assert_eq!(run.control.status().unwrap()["mode"], mode);
+    assert_eq!(run.control.status().unwrap().mode, mode);
 }
 
 #[test]
@@ -81,7 +81,7 @@ fn forged_foreign_altered_and_replayed_control_is_refused_counted_and_never_acte
     let foreign = UdpSocket::bind("127.0.0.2:0").unwrap();
     let next = rhythm_daemon::client::next_counter;
     let start = run.control.status().unwrap();
-    assert_eq!(start["mode"], "learn");
+    assert_eq!(start.mode, "learn");
 
     // A validly signed command from a sender not on the allowlist.
     refused(&run, "foreign", &foreign, || {

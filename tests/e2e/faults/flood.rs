@@ -4,6 +4,7 @@
 //! and its memory stays where it was.
 
 use super::{Run, port};
+use rhythm_daemon::status::Status;
 use rhythm_rt::time as rt;
 use rhythm_soak::child::Memory;
 use rhythm_soak::probe::{Probe, daemon_timing};
@@ -50,7 +51,7 @@ fn an_input_flood_keeps_the_loop_on_its_deadlines_in_bounded_memory() {
     run.wait(
         Duration::from_secs(10),
         "the robot link",
-        rhythm_soak::rig::link_up,
+        Status::link_up,
     );
     std::thread::sleep(Duration::from_secs(2));
     let pid = run.daemon.as_ref().unwrap().pid();
@@ -70,25 +71,24 @@ fn an_input_flood_keeps_the_loop_on_its_deadlines_in_bounded_memory() {
     let seen = probe.stop();
     drop(feeder);
 
-    let ticks = |s: &serde_json::Value, k: &str| s["loop"][k].as_u64().unwrap();
     let (d_ticks, d_missed) = (
-        ticks(&after, "ticks") - ticks(&before, "ticks"),
-        ticks(&after, "missed") - ticks(&before, "missed"),
+        after.timing.ticks - before.timing.ticks,
+        after.timing.missed - before.timing.missed,
     );
     let all = d_ticks + d_missed;
     let growth = memory_after.rss_kib as i64 - memory_before.rss_kib as i64;
-    let read = port(&after, "input")[0] - port(&before, "input")[0];
+    let read = port(&after, "input").rx - port(&before, "input").rx;
     eprintln!(
         "flood: {} samples in {:.2} s; the loop: {d_ticks} ticks, {d_missed} missed, {read} \
-         datagrams read, RSS {} → {} KiB; the probe: {} ticks, {} missed; exec µs (p50, p90, \
-         p99, p99.9, max since start) {}",
+         datagrams read, RSS {} → {} KiB; the probe: {} ticks, {} missed; exec µs since start \
+         {:?}",
         RATE * SECONDS,
         took as f64 * 1e-9,
         memory_before.rss_kib,
         memory_after.rss_kib,
         seen.timing.ticks,
         seen.timing.missed,
-        after["loop"]["exec_us"]
+        after.timing.exec_us
     );
     // The bound: missed ticks no more than the probe's plus 0.5 % of all ticks.
     let allowed = seen.timing.missed + (all as f64 * 0.005).ceil() as u64;
@@ -105,7 +105,7 @@ fn an_input_flood_keeps_the_loop_on_its_deadlines_in_bounded_memory() {
         "read {read} in {d_ticks} ticks"
     );
     // The loop kept driving the arm, and the daemon still answers.
-    let targets = port(&after, "joint_state")[3] - port(&before, "joint_state")[3];
+    let targets = port(&after, "joint_state").tx - port(&before, "joint_state").tx;
     assert!(
         targets + 5 >= d_ticks,
         "{targets} targets in {d_ticks} ticks"

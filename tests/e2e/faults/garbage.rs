@@ -133,7 +133,7 @@ fn malformed_datagrams_on_every_port_are_counted_refused_and_never_acted_on() {
             let s = run.control.status().unwrap();
             ports
                 .iter()
-                .map(|(name, ..)| port(&s, name)[2] - port(&before, name)[2])
+                .map(|(name, ..)| port(&s, name).refused - port(&before, name).refused)
                 .sum()
         });
     }
@@ -141,16 +141,16 @@ fn malformed_datagrams_on_every_port_are_counted_refused_and_never_acted_on() {
     statuses += 1;
     for (name, ..) in &ports {
         let (b, a) = (port(&before, name), port(&after, name));
-        assert_eq!(a[2] - b[2], PER_PORT, "{name}: refused");
+        assert_eq!(a.refused - b.refused, PER_PORT, "{name}: refused");
         let accepted = if *name == "control" { statuses } else { 0 };
-        assert_eq!(a[1] - b[1], accepted, "{name}: accepted");
-        assert_eq!(a[0] - b[0], PER_PORT + accepted, "{name}: received");
+        assert_eq!(a.ok - b.ok, accepted, "{name}: accepted");
+        assert_eq!(a.rx - b.rx, PER_PORT + accepted, "{name}: received");
     }
     // None acted on: still learning nothing, no robot, no target, no switch to hold.
-    assert_eq!(after["mode"], "learn", "{after}");
-    assert_eq!(after["robot"]["link"], "waiting");
-    assert_eq!(after["targets"]["sent"], 0);
-    assert_eq!(after["learner"]["learned"], 0);
+    assert_eq!(after.mode, "learn", "{after:?}");
+    assert_eq!(after.link(), Some("waiting"));
+    assert_eq!(after.targets.map(|t| t.sent), Some(0));
+    assert_eq!(after.learner.map(|l| l.learned), Some(0));
     run.shutdown();
 
     // The joint server alone.

@@ -8,7 +8,8 @@
 //! `daemon::kill_9_then_resume_continues_replay_from_the_checkpoint`; here the arm is attached.
 
 use super::{Run, no_jump, port, recording, sim_clamps};
-use rhythm_soak::rig::{self, loopback};
+use rhythm_daemon::status::Status;
+use rhythm_soak::rig::loopback;
 use rhythm_wire::{Command, Mode, ReplyCode};
 use serde_json::Value;
 use std::net::{SocketAddr, UdpSocket};
@@ -79,10 +80,19 @@ impl Drop for Relay {
     }
 }
 
-fn watchdog(status: &Value) -> bool {
-    status["robot"]["faults"]
-        .as_array()
-        .is_some_and(|f| f.iter().any(|n| n == "WATCHDOG"))
+fn watchdog(status: &Status) -> bool {
+    status
+        .robot
+        .as_ref()
+        .is_some_and(|r| r.faults.iter().any(|n| n == "WATCHDOG"))
+}
+
+fn resyncs(status: &Status) -> u64 {
+    status.targets.expect("the status has its targets").resyncs
+}
+
+fn limit_clamps(status: &Status) -> u64 {
+    status.targets.expect("the status has its targets").limit_clamps
 }
 
 /// After a fault of the robot link: the joint server latched WATCHDOG and the daemon restarted
@@ -91,13 +101,10 @@ fn watchdog(status: &Value) -> bool {
 /// faulted) lets the arm follow again, and nothing anywhere was clamped at a limit.
 fn recovers(run: &Run, resyncs_before: u64, via_daemon: bool) {
     let back = run.wait(Duration::from_secs(5), "the link back, faulted", |s| {
-        rig::link_up(s) && watchdog(s)
+        s.link_up() && watchdog(s)
     });
-    assert!(
-        back["targets"]["resyncs"].as_u64().unwrap() > resyncs_before,
-        "{back}"
-    );
-    assert_eq!(back["mode"], "replay");
+    assert!(resyncs(&back) > resyncs_before, "{back:?}");
+    assert_eq!(back.mode, "replay");
     // While faulted the joint server ignores the targets, which hold the measured posture.
     let faulted = run.sim_status();
     assert!(faulted["targets"]["ignored_faulted"].as_u64().unwrap() > 0);
@@ -133,7 +140,7 @@ fn recovers(run: &Run, resyncs_before: u64, via_daemon: bool) {
     );
     assert_eq!(sim_clamps(&following), 0, "{following}");
     let last = run.control.status().unwrap();
-    assert_eq!(last["targets"]["limit_clamps"], 0, "{last}");
+    assert_eq!(limit_clamps(&last), 0, "{last:?}");
 }
 
 #[test]
@@ -153,24 +160,24 @@ fn the_robot_link_cut_for_a_second_and_restored() {
     let cut = Instant::now();
     relay.cut.store(true, Ordering::Relaxed);
     let lost = run.wait(Duration::from_secs(2), "the link lost", |s| {
-        s["robot"]["link"] == "lost"
+        s.link() == Some("lost")
     });
     std::thread::sleep(Duration::from_secs(1).saturating_sub(cut.elapsed()));
     let still = run.control.status().unwrap();
     relay.cut.store(false, Ordering::Relaxed);
-    assert_eq!(still["robot"]["link"], "lost", "{still}");
+    assert_eq!(still.link(), Some("lost"), "{still:?}");
     // The loop goes on while the link is lost: it keeps shaping targets (within the limits,
     // from the last one sent) for an arm that may come back, and the cut link drops them.
-    let ticks = |s: &Value| s["loop"]["ticks"].as_u64().unwrap();
-    let sent = |s: &Value| port(s, "joint_state")[3];
+    let ticks = |s: &Status| s.timing.ticks;
+    let sent = |s: &Status| port(s, "joint_state").tx;
     assert!(
         sent(&still) - sent(&lost) + 2 >= ticks(&still) - ticks(&lost),
-        "lost: {lost}; still: {still}"
+        "lost: {lost:?}; still: {still:?}"
     );
     assert!(relay.dropped.load(Ordering::Relaxed) > 50);
-    assert_eq!(still["targets"]["limit_clamps"], 0, "{still}");
+    assert_eq!(limit_clamps(&still), 0, "{still:?}");
 
-    recovers(&run, before["targets"]["resyncs"].as_u64().unwrap(), false);
+    recovers(&run, resyncs(&before), false);
     drop(feeder);
     run.shutdown();
     // The targets stopped while the link was lost and restarted from where the arm stood.
@@ -188,7 +195,7 @@ fn the_daemon_killed_and_resumed_drives_the_arm_on_from_where_it_stands() {
     run.replay_slowly(&learned);
     // The switch to replay wrote a checkpoint.
     run.wait(Duration::from_secs(5), "a checkpoint", |s| {
-        s["checkpoints"].as_u64() > learned["checkpoints"].as_u64()
+        s.checkpoints > learned.checkpoints
     });
     std::thread::sleep(Duration::from_secs(1));
     drop(feeder);
@@ -201,9 +208,9 @@ fn the_daemon_killed_and_resumed_drives_the_arm_on_from_where_it_stands() {
 
     run.start_daemon(&["--resume", "--record", "resumed.mcap"]);
     let resumed = run.wait(Duration::from_secs(10), "the resumed replay", |s| {
-        s["mode"] == "replay" && rig::link_up(s)
+        s.mode == "replay" && s.link_up()
     });
-    let omega = resumed["omega"][0].as_f64().unwrap();
+    let omega = resumed.omega[0];
     assert!(
         (omega - saved).abs() < 1e-3,
         "resumed at Ω {omega}, saved {saved}"

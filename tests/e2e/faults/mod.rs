@@ -25,6 +25,7 @@ use rhythm_soak::child::Child;
 use rhythm_soak::feeder::{FeedConfig, Feeder};
 use rhythm_soak::rig::{self, Control, Ports};
 use rhythm_wire::{Command, Modulation};
+use rhythm_daemon::status::{PortStatus, Status};
 use serde_json::Value;
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
@@ -117,7 +118,7 @@ impl Run {
     }
 
     /// The daemon's status once `ready` holds; fails the test, naming `what`, after `limit`.
-    fn wait(&self, limit: Duration, what: &str, ready: impl Fn(&Value) -> bool) -> Value {
+    fn wait(&self, limit: Duration, what: &str, ready: impl Fn(&Status) -> bool) -> Status {
         match self.control.wait_for(limit, ready) {
             Some(s) => s,
             None => panic!(
@@ -145,17 +146,17 @@ impl Run {
     }
 
     /// Waits until every clock has locked and learned for 2 s, with the robot link up.
-    fn learned(&self) -> Value {
+    fn learned(&self) -> Status {
         self.wait(LOCK, "the clocks to lock", |s| {
-            rig::all_locked(s) && rig::link_up(s) && s["learner"]["learned"].as_u64() > Some(200)
+            s.all_locked() && s.link_up() && s.learner.is_some_and(|l| l.learned > 200)
         })
     }
 
     /// Replays the learned movement at half its Ω. A slow arm keeps the tests clear of what a
     /// host pause of 30 ms or more can do to a fast one (`rhythm soak` reports that), so that
     /// each test judges its own fault.
-    fn replay_slowly(&self, status: &Value) {
-        let omega = status["omega"][0].as_f64().unwrap();
+    fn replay_slowly(&self, status: &Status) {
+        let omega = status.omega[0];
         assert!(
             self.control
                 .daemon_ok(Command::SetMode(rhythm_wire::Mode::Replay))
@@ -194,10 +195,15 @@ impl Run {
     }
 }
 
-/// `[received, accepted, refused, sent, send errors]` of a daemon port.
-fn port(status: &Value, name: &str) -> [u64; 5] {
-    let p = &status["ports"][name];
-    std::array::from_fn(|i| p[i].as_u64().unwrap())
+/// The counts of the daemon's port `name` (`input`, `joint_state` or `control`).
+fn port(status: &Status, name: &str) -> PortStatus {
+    let p = status.ports.as_ref().expect("the status has its ports");
+    match name {
+        "input" => p.input,
+        "joint_state" => p.joint_state,
+        "control" => p.control,
+        _ => panic!("no port {name}"),
+    }
 }
 
 /// Targets the joint server clamped at a limit: beyond a position limit, or a step from the

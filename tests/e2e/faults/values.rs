@@ -9,6 +9,7 @@
 use super::{Run, no_jump, port, recording, sim_clamps};
 use rhythm_daemon::controller::MAX_NORMALISED;
 use rhythm_rt::time as rt;
+use rhythm_daemon::status::Status;
 use rhythm_soak::rig;
 use rhythm_wire::{InputSample, MAX_DATAGRAM, Message};
 use serde_json::Value;
@@ -101,47 +102,46 @@ fn send(to: std::net::SocketAddr) -> Sent {
     sent
 }
 
-fn count(status: &Value, section: &str, key: &str) -> u64 {
-    status[section][key].as_u64().unwrap()
-}
 
 #[test]
 fn non_finite_and_huge_input_values_never_reach_the_learner_or_a_target() {
     let mut run = Run::new(|_| {});
     run.start_sim();
     run.start_daemon(&["--record", "run.mcap"]);
-    run.wait(Duration::from_secs(10), "the robot link", rig::link_up);
+    run.wait(Duration::from_secs(10), "the robot link", Status::link_up);
     let before = run.control.status().unwrap();
     let sent = send(run.config.net.input);
     std::thread::sleep(Duration::from_millis(300));
     let after = run.control.status().unwrap();
-    eprintln!("values: sent {sent:?}; status {after}");
+    eprintln!("values: sent {sent:?}; status {after:?}");
     assert!(sent.non_finite >= 50 && sent.huge >= 30, "{sent:?}");
 
     // The non-finite ones are refused at the port, the rest taken.
     let (b, a) = (port(&before, "input"), port(&after, "input"));
-    assert_eq!(a[2] - b[2], sent.non_finite, "refused at the input port");
+    assert_eq!(a.refused - b.refused, sent.non_finite, "refused at the input port");
     assert_eq!(
-        a[1] - b[1],
+        a.ok - b.ok,
         sent.good + sent.huge,
         "taken at the input port"
     );
     // The core refuses every learner tick whose demonstration a huge sample reached: at least
     // one per huge sample (their spans do not overlap) unless a pause dropped the ticks, at most
     // the two it lies between, or more while it was held as the newest.
-    let delta = |section, key| count(&after, section, key) - count(&before, section, key);
-    let rejected = delta("learner", "rejected");
-    let dropped = delta("learner", "dropped");
-    let held = delta("input", "held");
+    let learner = |s: &Status| s.learner.expect("the status has the learner's counters");
+    let held = |s: &Status| s.input.expect("the status has the input's counters").held;
+    let (l0, l1) = (learner(&before), learner(&after));
+    let rejected = l1.rejected - l0.rejected;
+    let dropped = l1.dropped - l0.dropped;
+    let held = held(&after) - held(&before);
     assert!(
         rejected + dropped >= sent.huge && rejected <= 2 * sent.huge + held,
         "{rejected} ticks refused ({dropped} dropped, {held} held) for {} huge samples",
         sent.huge
     );
-    assert!(delta("learner", "ticks") >= 400, "{after}");
-    let omega = after["omega"][0].as_f64().unwrap();
+    assert!(l1.ticks - l0.ticks >= 400, "{after:?}");
+    let omega = after.omega[0];
     assert!(omega.is_finite() && omega > 0.0, "Ω = {omega}");
-    assert_eq!(after["targets"]["limit_clamps"], 0, "{after}");
+    assert_eq!(after.targets.map(|t| t.limit_clamps), Some(0), "{after:?}");
 
     // The joint server took every target: none malformed or non-finite, none clamped.
     let sim = run.sim_status();

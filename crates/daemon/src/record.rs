@@ -14,12 +14,13 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use crossbeam_channel::Receiver;
-use serde_json::Value;
+use serde::Deserialize;
 
 use crate::channels::{Channels, index};
 use crate::config::Compression;
 use crate::controller::TickRecord;
 use crate::live::Live;
+use crate::nullable;
 
 /// Why a recording failed.
 #[derive(Debug, thiserror::Error)]
@@ -39,6 +40,18 @@ pub enum RecordError {
         path: PathBuf,
         /// What went wrong.
         source: mcap::McapError,
+    },
+    /// A message of the daemon's channels did not parse.
+    #[error("{path}: message {sequence} on {topic}: {source}")]
+    Message {
+        /// The file.
+        path: PathBuf,
+        /// Its sequence number (the tick).
+        sequence: u32,
+        /// Its channel's topic.
+        topic: String,
+        /// What did not parse.
+        source: serde_json::Error,
     },
 }
 
@@ -206,19 +219,33 @@ pub fn record(
     Ok(written)
 }
 
-/// One tick read back from a recording (the fields the analyses use).
+/// One tick read back from a recording: the learner's, the input's, the joints' and the loop's
+/// messages of one sequence number.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Recorded {
     /// Wall-clock time of the tick (ns since the UNIX epoch).
     pub time_ns: u64,
+    /// Whether the tick has its learner message (every tick the daemon wrote does).
+    pub learner: bool,
     /// Mode word.
     pub mode: String,
+    /// The DOF's names.
+    pub dof: Vec<String>,
     /// Ω per clock.
     pub omega: Vec<f64>,
+    /// Phase per clock.
+    pub phase: Vec<f64>,
+    /// Whether each clock is locked.
+    pub locked: Vec<bool>,
     /// y per DOF.
     pub y: Vec<f64>,
     /// ỹ per DOF (NaN without a joint state).
     pub measured: Vec<f64>,
+    /// The demonstration per DOF as the input message gave it (the last one learned from
+    /// outside learning).
+    pub demo: Vec<f64>,
+    /// The demonstration's presence word (`interpolated`, `held`, `stale`, `none`).
+    pub presence: String,
     /// The targets sent, if any.
     pub targets: Option<Vec<f64>>,
     /// Their velocities.
@@ -229,10 +256,48 @@ pub struct Recorded {
     pub missed: u64,
 }
 
-fn floats(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .map(|a| a.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect())
-        .unwrap_or_default()
+/// `/rhythm/learner`, as far as it is read back.
+#[derive(Deserialize)]
+struct LearnerMessage {
+    #[serde(default)]
+    mode: String,
+    #[serde(default)]
+    dof: Vec<String>,
+    #[serde(default, with = "nullable::seq")]
+    omega: Vec<f64>,
+    #[serde(default, with = "nullable::seq")]
+    phase: Vec<f64>,
+    #[serde(default)]
+    locked: Vec<bool>,
+    #[serde(default, with = "nullable::seq")]
+    y: Vec<f64>,
+    #[serde(default, with = "nullable::seq")]
+    measured: Vec<f64>,
+}
+
+/// `/rhythm/input`, as far as it is read back.
+#[derive(Deserialize)]
+struct InputMessage {
+    #[serde(default, with = "nullable::seq")]
+    demo: Vec<f64>,
+    #[serde(default)]
+    presence: String,
+}
+
+/// `/rhythm/joint_states` and `/rhythm/joint_commands`, as far as they are read back.
+#[derive(Deserialize)]
+struct JointMessage {
+    #[serde(default, with = "nullable::seq")]
+    position: Vec<f64>,
+    #[serde(default, with = "nullable::seq")]
+    velocity: Vec<f64>,
+}
+
+/// `/rhythm/loop`, as far as it is read back.
+#[derive(Deserialize)]
+struct LoopMessage {
+    #[serde(default)]
+    missed: u64,
 }
 
 /// Reads a recording back, one [`Recorded`] per tick, in order.
@@ -241,40 +306,66 @@ pub fn read(path: &Path) -> Result<Vec<Recorded>, RecordError> {
         path: path.to_path_buf(),
         source,
     })?;
+    parse(&bytes, path)
+}
+
+/// The ticks of the recording `bytes`; `path` names it in errors. A message of the daemon's
+/// channels that does not parse is an error; other channels are left alone.
+pub fn parse(bytes: &[u8], path: &Path) -> Result<Vec<Recorded>, RecordError> {
     let mc = |source| RecordError::Mcap {
         path: path.to_path_buf(),
         source,
     };
     let mut ticks: Vec<Recorded> = Vec::new();
-    for message in mcap::MessageStream::new(&bytes).map_err(mc)? {
+    for message in mcap::MessageStream::new(bytes).map_err(mc)? {
         let message = message.map_err(mc)?;
         let index = message.sequence as usize;
         if ticks.len() <= index {
             ticks.resize(index + 1, Recorded::default());
         }
         let tick = &mut ticks[index];
-        tick.time_ns = message.log_time;
-        let Ok(v) = serde_json::from_slice::<Value>(&message.data) else {
-            continue;
+        let data = &message.data;
+        let bad = |e: serde_json::Error| RecordError::Message {
+            path: path.to_path_buf(),
+            sequence: message.sequence,
+            topic: message.channel.topic.clone(),
+            source: e,
         };
         match message.channel.topic.as_str() {
             "/rhythm/learner" => {
-                tick.mode = v["mode"].as_str().unwrap_or_default().to_owned();
-                tick.omega = floats(&v["omega"]);
-                tick.y = floats(&v["y"]);
-                tick.measured = floats(&v["measured"]);
+                let m: LearnerMessage = serde_json::from_slice(data).map_err(bad)?;
+                tick.time_ns = message.log_time;
+                tick.learner = true;
+                tick.mode = m.mode;
+                tick.dof = m.dof;
+                tick.omega = m.omega;
+                tick.phase = m.phase;
+                tick.locked = m.locked;
+                tick.y = m.y;
+                tick.measured = m.measured;
+            }
+            "/rhythm/input" => {
+                let m: InputMessage = serde_json::from_slice(data).map_err(bad)?;
+                tick.demo = m.demo;
+                tick.presence = m.presence;
             }
             "/rhythm/joint_commands" => {
-                let q = floats(&v["position"]);
-                tick.targets = (!q.is_empty()).then_some(q);
-                tick.target_velocities = floats(&v["velocity"]);
+                let m: JointMessage = serde_json::from_slice(data).map_err(bad)?;
+                tick.targets = (!m.position.is_empty()).then_some(m.position);
+                tick.target_velocities = m.velocity;
             }
             "/rhythm/joint_states" => {
-                let q = floats(&v["position"]);
-                tick.joint_positions = (!q.is_empty()).then_some(q);
+                let m: JointMessage = serde_json::from_slice(data).map_err(bad)?;
+                tick.joint_positions = (!m.position.is_empty()).then_some(m.position);
             }
-            "/rhythm/loop" => tick.missed = v["missed"].as_u64().unwrap_or(0),
+            "/rhythm/loop" => {
+                let m: LoopMessage = serde_json::from_slice(data).map_err(bad)?;
+                tick.missed = m.missed;
+            }
             _ => {}
+        }
+        if tick.time_ns == 0 {
+            tick.time_ns = message.log_time;
         }
     }
     Ok(ticks)
@@ -284,6 +375,7 @@ pub fn read(path: &Path) -> Result<Vec<Recorded>, RecordError> {
 mod tests {
     use super::*;
     use rhythm_robot::RobotModel;
+    use serde_json::Value;
 
     fn channels() -> Channels {
         Channels::new(vec!["x".into(), "y".into()], RobotModel::hoap2())

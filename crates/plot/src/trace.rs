@@ -7,7 +7,8 @@
 //! * A demonstration (the input of `rhythm learn`, `rhythm feed synth --csv`): `t,<dof>,...`
 //!   without `omega` and `phase`; it has no clock and no learned output, only the demonstration
 //!   of each DOF (repeated time stamps spread as `rhythm learn` spreads them).
-//! * A recording (`rhythm daemon --record FILE.mcap`): JSON messages, one per tick on each topic;
+//! * A recording (`rhythm daemon --record FILE.mcap`), read by `rhythm_daemon::record::parse`:
+//!   JSON messages, one per tick on each topic;
 //!   `/rhythm/learner` gives `mode`, `omega`, `phase`, `locked` per clock and `y`, `measured` per
 //!   DOF, `/rhythm/input` gives `demo` per DOF and its `presence` (a demonstration only while
 //!   the mode is `learn`: the daemon reads none otherwise). The tick is the message's
@@ -19,7 +20,7 @@
 //! A file is told apart by its first bytes (MCAP's magic), not by its name.
 
 use crate::error::PlotError;
-use serde_json::Value;
+use rhythm_daemon::record::{RecordError, Recorded};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -229,70 +230,31 @@ impl Trace {
 
     /// Parses an MCAP recording of the daemon; `path` names it in errors.
     pub fn from_mcap(bytes: &[u8], path: &Path) -> Result<Trace, PlotError> {
-        let broken = |e: mcap::McapError| PlotError::Mcap {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        };
-        #[derive(Default)]
-        struct Tick {
-            time: u64,
-            learner: Option<Value>,
-            input: Option<Value>,
-        }
-        let mut ticks: BTreeMap<u32, Tick> = BTreeMap::new();
-        for message in mcap::MessageStream::new(bytes).map_err(broken)? {
-            let message = message.map_err(broken)?;
-            let slot = match message.channel.topic.as_str() {
-                "/rhythm/learner" => 0,
-                "/rhythm/input" => 1,
-                _ => continue,
-            };
-            let value: Value =
-                serde_json::from_slice(&message.data).map_err(|e| PlotError::NotATrace {
-                    path: path.to_path_buf(),
-                    message: format!(
-                        "message {} on {}: {e}",
-                        message.sequence, message.channel.topic
-                    ),
-                })?;
-            let tick = ticks.entry(message.sequence).or_default();
-            if slot == 0 {
-                tick.time = message.log_time;
-                tick.learner = Some(value);
-            } else {
-                tick.input = Some(value);
-            }
-        }
-        let ticks: Vec<Tick> = ticks
-            .into_values()
-            .filter(|t| t.learner.is_some())
-            .collect();
+        let ticks = rhythm_daemon::record::parse(bytes, path).map_err(|e| match e {
+            RecordError::Mcap { path, source } => PlotError::Mcap {
+                path,
+                message: source.to_string(),
+            },
+            other => PlotError::NotATrace {
+                path: path.to_path_buf(),
+                message: other.to_string(),
+            },
+        })?;
+        let ticks: Vec<Recorded> = ticks.into_iter().filter(|t| t.learner).collect();
         let Some(first) = ticks.first() else {
             return Err(PlotError::NotATrace {
                 path: path.to_path_buf(),
                 message: "no /rhythm/learner messages".into(),
             });
         };
-        let floats = |v: &Value| -> Vec<f64> {
-            v.as_array()
-                .map(|a| a.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect())
-                .unwrap_or_default()
-        };
-        let learner0 = first
-            .learner
-            .as_ref()
-            .expect("filtered on learner messages");
-        let (n_clocks, n_dof) = (
-            floats(&learner0["omega"]).len(),
-            floats(&learner0["y"]).len(),
-        );
+        let (n_clocks, n_dof) = (first.omega.len(), first.y.len());
         if n_clocks == 0 || n_dof == 0 {
             return Err(PlotError::NotATrace {
                 path: path.to_path_buf(),
                 message: format!("the first tick has {n_clocks} clocks and {n_dof} DOF"),
             });
         }
-        let t0 = first.time;
+        let t0 = first.time_ns;
         let at = |v: &[f64], i: usize| v.get(i).copied().unwrap_or(f64::NAN);
         let mut t = Vec::with_capacity(ticks.len());
         let mut clocks: Vec<ClockTrace> = (0..n_clocks)
@@ -307,40 +269,29 @@ impl Trace {
         let mut measured = vec![Vec::new(); n_dof];
         let mut modes: Vec<ModeSpan> = Vec::new();
         for tick in &ticks {
-            let l = tick.learner.as_ref().expect("filtered on learner messages");
-            let time = tick.time.saturating_sub(t0) as f64 * 1e-9;
+            let time = tick.time_ns.saturating_sub(t0) as f64 * 1e-9;
             t.push(time);
-            let (omega, phase) = (floats(&l["omega"]), floats(&l["phase"]));
-            let locked: Vec<bool> = l["locked"]
-                .as_array()
-                .map(|a| a.iter().map(|b| b.as_bool().unwrap_or(false)).collect())
-                .unwrap_or_default();
             for (c, clock) in clocks.iter_mut().enumerate() {
-                clock.omega.push(at(&omega, c));
-                clock.phase.push(at(&phase, c));
+                clock.omega.push(at(&tick.omega, c));
+                clock.phase.push(at(&tick.phase, c));
                 if let Some(l) = clock.locked.as_mut() {
-                    l.push(locked.get(c).copied().unwrap_or(false));
+                    l.push(tick.locked.get(c).copied().unwrap_or(false));
                 }
             }
-            let (ys, ms) = (floats(&l["y"]), floats(&l["measured"]));
             // The daemon reads the demonstration only while learning; in replay and hold the
             // input message repeats the last one it learned from.
-            let learning = l["mode"].as_str() == Some("learn");
-            let present = learning
-                && tick.input.as_ref().is_some_and(|i| {
-                    matches!(i["presence"].as_str(), Some("interpolated" | "held"))
-                });
-            let ds = tick
-                .input
-                .as_ref()
-                .map(|i| floats(&i["demo"]))
-                .unwrap_or_default();
+            let present =
+                tick.mode == "learn" && matches!(tick.presence.as_str(), "interpolated" | "held");
             for d in 0..n_dof {
-                y[d].push(at(&ys, d));
-                measured[d].push(at(&ms, d));
-                demo[d].push(if present { at(&ds, d) } else { f64::NAN });
+                y[d].push(at(&tick.y, d));
+                measured[d].push(at(&tick.measured, d));
+                demo[d].push(if present { at(&tick.demo, d) } else { f64::NAN });
             }
-            let mode = l["mode"].as_str().unwrap_or("unknown");
+            let mode = if tick.mode.is_empty() {
+                "unknown"
+            } else {
+                tick.mode.as_str()
+            };
             match modes.last_mut() {
                 Some(span) if span.mode == mode => span.to = time,
                 _ => modes.push(ModeSpan {
@@ -351,14 +302,7 @@ impl Trace {
             }
         }
         let any = |v: &Vec<f64>| v.iter().any(|x| x.is_finite());
-        let names: Vec<String> = learner0["dof"]
-            .as_array()
-            .map(|a| {
-                a.iter()
-                    .filter_map(|n| n.as_str().map(str::to_owned))
-                    .collect()
-            })
-            .unwrap_or_default();
+        let names = &first.dof;
         let dofs = (0..n_dof)
             .map(|d| DofTrace {
                 name: names.get(d).cloned().unwrap_or_else(|| format!("dof{d}")),

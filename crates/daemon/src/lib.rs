@@ -87,7 +87,6 @@ pub mod input;
 pub mod live;
 pub mod mapping;
 pub mod modulation;
-mod nullable;
 pub mod range;
 pub mod record;
 pub mod runtime;

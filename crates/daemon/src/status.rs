@@ -4,7 +4,7 @@
 use rhythm_wire::{DecodeError, ErrorCategory, FaultFlags, StatusFlags};
 use serde::{Deserialize, Serialize};
 
-use crate::nullable;
+use rhythm_io::nullable;
 
 use crate::controller::CoreStatus;
 use rhythm_histogram::{Histogram, Percentiles};

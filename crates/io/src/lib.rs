@@ -8,7 +8,9 @@ pub mod atomic;
 pub mod clip;
 pub mod demo;
 pub mod distinct;
+pub mod nullable;
 pub mod primitive_file;
+pub mod recording;
 pub mod trace;
 
 pub use atomic::{AtomicFile, commit_all};

@@ -7,7 +7,7 @@
 //! * A demonstration (the input of `rhythm learn`, `rhythm feed synth --csv`): `t,<dof>,...`
 //!   without `omega` and `phase`; it has no clock and no learned output, only the demonstration
 //!   of each DOF (repeated time stamps spread as `rhythm learn` spreads them).
-//! * A recording (`rhythm daemon --record FILE.mcap`), read by `rhythm_daemon::record::parse`:
+//! * A recording (`rhythm daemon --record FILE.mcap`), read by `rhythm_io::recording`:
 //!   JSON messages, one per tick on each topic;
 //!   `/rhythm/learner` gives `mode`, `omega`, `phase`, `locked` per clock and `y`, `measured` per
 //!   DOF, `/rhythm/input` gives `demo` per DOF and its `presence` (a demonstration only while
@@ -20,7 +20,7 @@
 //! A file is told apart by its first bytes (MCAP's magic), not by its name.
 
 use crate::error::PlotError;
-use rhythm_daemon::record::{RecordError, Recorded};
+use rhythm_io::recording::{Recorded, RecordingError};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -230,8 +230,8 @@ impl Trace {
 
     /// Parses an MCAP recording of the daemon; `path` names it in errors.
     pub fn from_mcap(bytes: &[u8], path: &Path) -> Result<Trace, PlotError> {
-        let ticks = rhythm_daemon::record::parse(bytes, path).map_err(|e| match e {
-            RecordError::Mcap { path, source } => PlotError::Mcap {
+        let ticks = rhythm_io::recording::parse(bytes, path).map_err(|e| match e {
+            RecordingError::Mcap { path, source } => PlotError::Mcap {
                 path,
                 message: source.to_string(),
             },

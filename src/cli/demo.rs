@@ -273,36 +273,13 @@ fn measure(
             _ => None,
         })
         .collect();
-    if points.len() < 50 {
-        return None;
-    }
-    let n = points.len() as f64;
-    let mean_u = points.iter().map(|p| p.1).sum::<f64>() / n;
-    let mut us: Vec<f64> = points.iter().map(|p| p.1).collect();
-    us.sort_by(f64::total_cmp);
-    let pick = |q: f64| us[((q * (us.len() - 1) as f64).round() as usize).min(us.len() - 1)];
-    let half = 0.5 * (pick(0.98) - pick(0.02));
-    // Upward crossings of the mean with hysteresis, timed by linear interpolation.
-    let band = 0.2 * half;
-    let mut armed = false;
-    let mut crossings = Vec::new();
-    for w in points.windows(2) {
-        let (a, b) = (w[0], w[1]);
-        if b.1 < mean_u - band {
-            armed = true;
-        }
-        if armed && a.1 < mean_u && b.1 >= mean_u {
-            let s = (mean_u - a.1) / (b.1 - a.1);
-            crossings.push(a.0 + s * (b.0 - a.0));
-            armed = false;
-        }
-    }
-    let (frequency_hz, first, last) = match crossings.as_slice() {
-        [first, .., last] if crossings.len() >= 2 => {
-            ((crossings.len() - 1) as f64 / (last - first), *first, *last)
-        }
-        _ => return None,
-    };
+    let uw: Vec<(f64, f64)> = points.iter().map(|p| (p.0, p.1)).collect();
+    let super::scenario::Wave {
+        frequency_hz,
+        half_width: half,
+        first,
+        last,
+    } = super::scenario::wave(&uw)?;
     // The centre over whole periods (between the first and the last crossing): a window's
     // partial period would move the mean by a part of the amplitude.
     let whole: Vec<&(f64, f64, f64)> = points

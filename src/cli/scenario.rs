@@ -84,17 +84,19 @@ const START_TOLERANCE: f64 = 0.05;
 
 /// A periodic signal's figures over a window.
 #[derive(Debug, Clone, Copy)]
-struct Wave {
-    frequency_hz: f64,
-    half_width: f64,
+pub(super) struct Wave {
+    /// Frequency (Hz).
+    pub(super) frequency_hz: f64,
+    /// Half the 2nd-to-98th percentile span.
+    pub(super) half_width: f64,
     /// The first and last upward crossing of the mean (s): whole periods between them.
-    first: f64,
-    last: f64,
+    pub(super) first: f64,
+    pub(super) last: f64,
 }
 
 /// Frequency (upward crossings of the mean, with hysteresis, timed by interpolation) and
 /// half-width (half the 2nd-to-98th percentile span) of `(t, value)` points.
-fn wave(points: &[(f64, f64)]) -> Option<Wave> {
+pub(super) fn wave(points: &[(f64, f64)]) -> Option<Wave> {
     if points.len() < 50 {
         return None;
     }

@@ -20,11 +20,11 @@
 
 use super::daemon::init_logging;
 use super::demo::{Control, DemoArgs, MIN_LEARN_S, Rig, STEADY_S, wall_ns};
-use rhythm_daemon::status::Status;
 use anyhow::{Context, Result, anyhow, bail};
 use rhythm_daemon::config::{ArmName, DofSource, JointMap, LogConfig, Space};
 use rhythm_daemon::daemon::Addrs;
 use rhythm_daemon::record::Recorded;
+use rhythm_daemon::status::Status;
 use rhythm_daemon::{Daemon, Options};
 use rhythm_feed::clock::MonotonicClock;
 use rhythm_feed::outlet::Outlet;

@@ -383,9 +383,7 @@ fn kill_9_then_resume_continues_replay_from_the_checkpoint() {
     // Let one more checkpoint land (one per second of learning), then kill the daemon without a
     // chance to clean up.
     let landed = learned.checkpoints;
-    wait_for(d, c, Duration::from_secs(10), |s| {
-        s.checkpoints > landed
-    });
+    wait_for(d, c, Duration::from_secs(10), |s| s.checkpoints > landed);
     drop(feed);
     daemon.0.kill().unwrap();
     daemon.0.wait().unwrap();

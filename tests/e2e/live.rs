@@ -192,9 +192,7 @@ fn the_default_configuration_learns_a_demonstration_in_pixels() {
         addrs.control,
         Duration::from_secs(60),
         "the clocks to lock",
-        |s| {
-            s.all_locked() && learner(s).learned > 200 && s.link_up()
-        },
+        |s| s.all_locked() && learner(s).learned > 200 && s.link_up(),
     );
     assert_eq!(learner(&learned).rejected, 0, "{learned}");
     // Each range was learned from the pixels: the synth's figure-8 of ±150 px by ±75 px
@@ -209,7 +207,10 @@ fn the_default_configuration_learns_a_demonstration_in_pixels() {
     }
     assert!(learner(&learned).settling > 0, "{learned}");
     // The robot's state by name.
-    assert!(learned.robot.as_ref().unwrap().faults.is_empty(), "{learned}");
+    assert!(
+        learned.robot.as_ref().unwrap().faults.is_empty(),
+        "{learned}"
+    );
 }
 
 #[test]
@@ -235,10 +236,7 @@ dofs = [
     );
     let l = learner(&s);
     assert_eq!(l.learned, 0, "{s}");
-    assert_eq!(
-        l.rejected,
-        l.why.range + l.why.nan
-    );
+    assert_eq!(l.rejected, l.why.range + l.why.nan);
     // The log says why and what to do, within a few seconds (it looks every second).
     let start = Instant::now();
     loop {

@@ -96,12 +96,17 @@ fn all_locked_and_learned(s: &Status) -> bool {
 
 /// Samples taken over ROS 2, from a status that has the bridge's counters.
 fn ros2_samples(s: &Status) -> u64 {
-    s.ros2.unwrap_or_else(|| panic!("no ROS 2 counters in {s}")).samples
+    s.ros2
+        .unwrap_or_else(|| panic!("no ROS 2 counters in {s}"))
+        .samples
 }
 
 /// Datagrams read on the UDP input port.
 fn udp_input(s: &Status) -> u64 {
-    s.ports.unwrap_or_else(|| panic!("no port counts in {s}")).input.rx
+    s.ports
+        .unwrap_or_else(|| panic!("no port counts in {s}"))
+        .input
+        .rx
 }
 
 #[test]

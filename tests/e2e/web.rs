@@ -431,11 +431,7 @@ fn daemon_web_serves_the_page_and_the_daemons_status() {
         .parse()
         .unwrap();
     let s = status(addr);
-    assert_eq!(
-        (s.mode.as_str(), s.learned),
-        ("learn", false),
-        "{s}"
-    );
+    assert_eq!((s.mode.as_str(), s.learned), ("learn", false), "{s}");
     // The page itself, with its parts.
     let mut c = TcpStream::connect(addr).unwrap();
     c.set_read_timeout(Some(Duration::from_secs(5))).unwrap();

@@ -193,4 +193,3 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Vec<Recorded>, RecordingError>
     }
     Ok(ticks)
 }
-

@@ -305,8 +305,14 @@ fn count(v: &Value, path: &str) -> u64 {
 }
 
 /// A port's counts in the daemon's status (zero when the status or its section is missing).
-fn port(status: Option<&Status>, pick: fn(&rhythm_daemon::status::PortsStatus) -> PortStatus) -> PortStatus {
-    status.and_then(|s| s.ports.as_ref()).map(pick).unwrap_or_default()
+fn port(
+    status: Option<&Status>,
+    pick: fn(&rhythm_daemon::status::PortsStatus) -> PortStatus,
+) -> PortStatus {
+    status
+        .and_then(|s| s.ports.as_ref())
+        .map(pick)
+        .unwrap_or_default()
 }
 
 /// Percentiles as figures (NaN when the status is missing).

@@ -8,8 +8,8 @@ use std::time::{Duration, Instant};
 
 use rhythm_daemon::DaemonConfig;
 use rhythm_daemon::client;
-use rhythm_daemon::status::Status;
 use rhythm_daemon::config::{ArmName, DofSource, Space};
+use rhythm_daemon::status::Status;
 use rhythm_learner::LearnerParams;
 use rhythm_wire::{Command, ControlKey, ReplyCode};
 use serde_json::Value;

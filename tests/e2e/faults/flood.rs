@@ -48,11 +48,7 @@ fn an_input_flood_keeps_the_loop_on_its_deadlines_in_bounded_memory() {
     run.start_sim();
     run.start_daemon(&[]);
     let feeder = run.feed();
-    run.wait(
-        Duration::from_secs(10),
-        "the robot link",
-        Status::link_up,
-    );
+    run.wait(Duration::from_secs(10), "the robot link", Status::link_up);
     std::thread::sleep(Duration::from_secs(2));
     let pid = run.daemon.as_ref().unwrap().pid();
     let mut timing = daemon_timing(&run.config, 0.01);

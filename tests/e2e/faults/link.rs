@@ -92,7 +92,10 @@ fn resyncs(status: &Status) -> u64 {
 }
 
 fn limit_clamps(status: &Status) -> u64 {
-    status.targets.expect("the status has its targets").limit_clamps
+    status
+        .targets
+        .expect("the status has its targets")
+        .limit_clamps
 }
 
 /// After a fault of the robot link: the joint server latched WATCHDOG and the daemon restarted

@@ -17,6 +17,7 @@ mod values;
 
 use rhythm_daemon::DaemonConfig;
 use rhythm_daemon::record::Recorded;
+use rhythm_daemon::status::{PortStatus, Status};
 use rhythm_feed::synth::{HandMotion, HandParams, Shape};
 use rhythm_learner::LearnerParams;
 use rhythm_robot::RobotModel;
@@ -25,7 +26,6 @@ use rhythm_soak::child::Child;
 use rhythm_soak::feeder::{FeedConfig, Feeder};
 use rhythm_soak::rig::{self, Control, Ports};
 use rhythm_wire::{Command, Modulation};
-use rhythm_daemon::status::{PortStatus, Status};
 use serde_json::Value;
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};

@@ -8,8 +8,8 @@
 
 use super::{Run, no_jump, port, recording, sim_clamps};
 use rhythm_daemon::controller::MAX_NORMALISED;
-use rhythm_rt::time as rt;
 use rhythm_daemon::status::Status;
+use rhythm_rt::time as rt;
 use rhythm_soak::rig;
 use rhythm_wire::{InputSample, MAX_DATAGRAM, Message};
 use serde_json::Value;
@@ -102,7 +102,6 @@ fn send(to: std::net::SocketAddr) -> Sent {
     sent
 }
 
-
 #[test]
 fn non_finite_and_huge_input_values_never_reach_the_learner_or_a_target() {
     let mut run = Run::new(|_| {});
@@ -118,7 +117,11 @@ fn non_finite_and_huge_input_values_never_reach_the_learner_or_a_target() {
 
     // The non-finite ones are refused at the port, the rest taken.
     let (b, a) = (port(&before, "input"), port(&after, "input"));
-    assert_eq!(a.refused - b.refused, sent.non_finite, "refused at the input port");
+    assert_eq!(
+        a.refused - b.refused,
+        sent.non_finite,
+        "refused at the input port"
+    );
     assert_eq!(
         a.ok - b.ok,
         sent.good + sent.huge,

@@ -136,6 +136,26 @@ pub(crate) fn wait_for(
     }
 }
 
+/// `rhythm sim` on port 0, sending its joint states to a port picked free, and `rhythm.toml`
+/// (written with `extra`) for a daemon on that port that sends its targets to the sim.
+pub(crate) fn sim_for_daemon(dir: &Path, extra: &str) -> Proc {
+    let joint_state = UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .to_string();
+    let mut sim = spawn(
+        dir,
+        "sim.log",
+        &["sim", "--listen", "127.0.0.1:0", "--state-to", &joint_state],
+    );
+    let line = logged_line(dir, "sim.log", &mut sim, "joint server running")
+        .expect("the simulated arm runs on port 0");
+    let robot = field(&line, "listen");
+    write_config(dir, &joint_state, &robot, extra);
+    sim
+}
+
 /// `rhythm sim` on port 0; `rhythm daemon --config rhythm.toml` (written with `extra`) sending
 /// to the address the sim reports; and a figure-8 of ±150 px from `rhythm feed synth` into the
 /// input the daemon reports. The sim must know where to send states before the daemon exists
@@ -143,20 +163,7 @@ pub(crate) fn wait_for(
 /// picked free and, should another process take it before the daemon binds it, picked again.
 fn start(dir: &Path, extra: &str) -> (Addrs, [Proc; 3]) {
     for _ in 0..5 {
-        let joint_state = UdpSocket::bind("127.0.0.1:0")
-            .unwrap()
-            .local_addr()
-            .unwrap()
-            .to_string();
-        let mut sim = spawn(
-            dir,
-            "sim.log",
-            &["sim", "--listen", "127.0.0.1:0", "--state-to", &joint_state],
-        );
-        let line = logged_line(dir, "sim.log", &mut sim, "joint server running")
-            .expect("the simulated arm runs on port 0");
-        let robot = field(&line, "listen");
-        write_config(dir, &joint_state, &robot, extra);
+        let sim = sim_for_daemon(dir, extra);
         let Some((daemon, addrs)) = start_daemon(dir, &[]) else {
             let log = std::fs::read_to_string(dir.join("daemon.log")).unwrap_or_default();
             assert!(

@@ -3,14 +3,13 @@
 //! /rhythm/demonstration — a RustDDS participant in this process (always), and Cyclone DDS, an
 //! independent implementation, through its Python binding (`RHYTHM_PYTHON`, from `.ci/run`).
 
-use crate::live::{Addrs, Proc, learner, logged_line, spawn, start_daemon, wait_for, write_config};
+use crate::live::{Addrs, Proc, learner, logged_line, sim_for_daemon, start_daemon, wait_for};
 use crate::support::field;
 use rhythm_daemon::status::Status;
 use rhythm_ros2::msg::{Float64MultiArray, JointState, float64_multi_array_type, joint_state_type};
 use rhythm_ros2::node::{context, topic, topic_name};
 use ros2_client::{NodeName, NodeOptions, QosProfile};
 use serde_json::Value;
-use std::net::UdpSocket;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
@@ -23,21 +22,8 @@ fn domain(offset: u16) -> u16 {
 /// sim; no UDP feeder: the demonstration comes over ROS 2.
 fn start(dir: &Path, domain: u16, launcher: &[&str]) -> (Addrs, [Proc; 2]) {
     for _ in 0..5 {
-        let joint_state = UdpSocket::bind("127.0.0.1:0")
-            .unwrap()
-            .local_addr()
-            .unwrap()
-            .to_string();
-        let mut sim = spawn(
-            dir,
-            "sim.log",
-            &["sim", "--listen", "127.0.0.1:0", "--state-to", &joint_state],
-        );
-        let line = logged_line(dir, "sim.log", &mut sim, "joint server running")
-            .expect("the simulated arm runs on port 0");
-        let robot = field(&line, "listen");
         let extra = format!("[daemon.ros2]\ndomain_id = {domain}\nloopback_only = true\n");
-        write_config(dir, &joint_state, &robot, &extra);
+        let sim = sim_for_daemon(dir, &extra);
         let daemon = if launcher.is_empty() {
             start_daemon(dir, &["--ros2"])
         } else {

@@ -20,29 +20,9 @@ use crate::config::Compression;
 use crate::controller::TickRecord;
 use crate::live::Live;
 
-/// Why a recording failed.
-#[derive(Debug, thiserror::Error)]
-pub enum RecordError {
-    /// The file could not be created or written.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// What went wrong.
-        source: std::io::Error,
-    },
-    /// The MCAP writer failed.
-    #[error("{path}: MCAP: {source}")]
-    Mcap {
-        /// The file.
-        path: PathBuf,
-        /// What went wrong.
-        source: mcap::McapError,
-    },
-    /// The recording could not be read back.
-    #[error(transparent)]
-    Read(#[from] rhythm_io::recording::RecordingError),
-}
+/// Why a recording failed, written or read back (one error for both: the file, the MCAP
+/// layer, or a message).
+pub use rhythm_io::recording::RecordingError as RecordError;
 
 /// Where the ticks go: a file, the live server, or both.
 #[derive(Debug, Default)]
@@ -212,7 +192,7 @@ pub use rhythm_io::recording::{Recorded, parse};
 
 /// Reads a recording back, one [`Recorded`] per tick, in order.
 pub fn read(path: &Path) -> Result<Vec<Recorded>, RecordError> {
-    Ok(rhythm_io::recording::read(path)?)
+    rhythm_io::recording::read(path)
 }
 
 #[cfg(test)]

@@ -9,10 +9,10 @@ use serde::Deserialize;
 
 use crate::nullable;
 
-/// Why a recording could not be read.
+/// Why a recording could not be written (by the daemon's recorder) or read.
 #[derive(Debug, thiserror::Error)]
 pub enum RecordingError {
-    /// The file could not be read.
+    /// The file could not be created, written or read.
     #[error("{path}: {source}")]
     Io {
         /// The file.
@@ -20,7 +20,7 @@ pub enum RecordingError {
         /// What went wrong.
         source: std::io::Error,
     },
-    /// Not a readable MCAP file.
+    /// The MCAP layer failed (writing, or a file that is not readable MCAP).
     #[error("{path}: MCAP: {source}")]
     Mcap {
         /// The file.

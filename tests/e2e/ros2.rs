@@ -5,8 +5,9 @@
 //! daemon takes control over ROS 2 (`daemon.ros2.control`): the RustDDS participant switches it
 //! to replay and modulates Ω.
 
-use crate::live::{Addrs, Proc, count, logged_line, spawn, start_daemon, wait_for, write_config};
+use crate::live::{Addrs, Proc, learner, logged_line, sim_for_daemon, start_daemon, wait_for};
 use crate::support::field;
+use rhythm_daemon::status::Status;
 use rhythm_ros2::msg::{
     Float64MultiArray, JointState, StringMsg, float64_multi_array_type, joint_state_type,
     string_type,
@@ -26,18 +27,9 @@ fn domain(offset: u16) -> u16 {
 /// sim; no UDP feeder: the demonstration comes over ROS 2.
 fn start(dir: &Path, domain: u16, launcher: &[&str]) -> (Addrs, [Proc; 2]) {
     for _ in 0..5 {
-        let joint_state = rhythm_testkit::net::free_udp_addr().to_string();
-        let mut sim = spawn(
-            dir,
-            "sim.log",
-            &["sim", "--listen", "127.0.0.1:0", "--state-to", &joint_state],
-        );
-        let line = logged_line(dir, "sim.log", &mut sim, "joint server running")
-            .expect("the simulated arm runs on port 0");
-        let robot = field(&line, "listen");
         let extra =
             format!("[daemon.ros2]\ndomain_id = {domain}\nloopback_only = true\ncontrol = true\n");
-        write_config(dir, &joint_state, &robot, &extra);
+        let sim = sim_for_daemon(dir, &extra);
         let daemon = if launcher.is_empty() {
             start_daemon(dir, &["--ros2"])
         } else {
@@ -90,12 +82,23 @@ fn figure8(t: f64) -> [f64; 2] {
     [150.0 * phi.sin(), 75.0 * (2.0 * phi).sin()]
 }
 
-fn all_locked_and_learned(s: &Value) -> bool {
-    s["locked"]
-        .as_array()
-        .is_some_and(|a| !a.is_empty() && a.iter().all(|l| l == true))
-        && s["learner"]["learned"].as_u64() > Some(200)
-        && s["robot"]["link"] == "up"
+fn all_locked_and_learned(s: &Status) -> bool {
+    s.all_locked() && learner(s).learned > 200 && s.link_up()
+}
+
+/// Samples taken over ROS 2, from a status that has the bridge's counters.
+fn ros2_samples(s: &Status) -> u64 {
+    s.ros2
+        .unwrap_or_else(|| panic!("no ROS 2 counters in {s}"))
+        .samples
+}
+
+/// Datagrams read on the UDP input port.
+fn udp_input(s: &Status) -> u64 {
+    s.ports
+        .unwrap_or_else(|| panic!("no port counts in {s}"))
+        .input
+        .rx
 }
 
 #[test]
@@ -191,12 +194,12 @@ fn a_ros2_participant_on_loopback_sees_the_joints_and_teaches_a_figure8() {
         next += Duration::from_millis(10);
         std::thread::sleep(next.saturating_duration_since(Instant::now()));
     };
-    assert_eq!(count(&learned, &["learner", "rejected"]), 0, "{learned}");
-    assert!(count(&learned, &["ros2", "samples"]) > 200, "{learned}");
+    assert_eq!(learner(&learned).rejected, 0, "{learned}");
+    assert!(ros2_samples(&learned) > 200, "{learned}");
     // Nothing came over the UDP input port: all of it over ROS 2.
-    assert_eq!(learned["ports"]["input"][0], 0, "{learned}");
+    assert_eq!(udp_input(&learned), 0, "{learned}");
     // Ω of the x clock near 2π rad/s (1 Hz).
-    let omega = learned["omega"][0].as_f64().unwrap();
+    let omega = learned.omega[0];
     assert!(
         (omega / std::f64::consts::TAU - 1.0).abs() < 0.1,
         "{learned}"
@@ -214,7 +217,7 @@ fn a_ros2_participant_on_loopback_sees_the_joints_and_teaches_a_figure8() {
         .create_publisher::<Float64MultiArray>(&t_modulation, None)
         .unwrap();
     // Until discovery has matched the new publishers, a message may be lost: repeat it.
-    let until = |what: &str, publish: &dyn Fn(), done: &dyn Fn(&Value) -> bool| -> Value {
+    let until = |what: &str, publish: &dyn Fn(), done: &dyn Fn(&Status) -> bool| -> Status {
         let start = Instant::now();
         loop {
             publish();
@@ -239,7 +242,7 @@ fn a_ros2_participant_on_loopback_sees_the_joints_and_teaches_a_figure8() {
             };
             set_mode.publish(word).unwrap();
         },
-        &|s| s["mode"] == "replay",
+        &|s| s.mode == "replay",
     );
     let faster = 1.5 * omega;
     let modulated = until(
@@ -252,13 +255,10 @@ fn a_ros2_participant_on_loopback_sees_the_joints_and_teaches_a_figure8() {
             set_modulation.publish(m).unwrap();
         },
         // The status rounds Ω to 4 decimals.
-        &|s| {
-            s["omega"][0]
-                .as_f64()
-                .is_some_and(|w| (w - faster).abs() < 1e-4)
-        },
+        &|s| s.omega.first().is_some_and(|w| (w - faster).abs() < 1e-4),
     );
-    assert!(count(&modulated, &["ros2", "commands"]) >= 2, "{modulated}");
+    let commands = modulated.ros2.map_or(0, |r| r.commands);
+    assert!(commands >= 2, "{modulated}");
 }
 
 /// The python of the environment `.ci/run` makes with `cyclonedds` in it.
@@ -336,9 +336,9 @@ fn cyclone_dds_on_loopback_sees_the_joints_and_teaches_a_figure8() {
         "the clocks to lock on Cyclone DDS's figure-8",
         all_locked_and_learned,
     );
-    assert!(count(&learned, &["ros2", "samples"]) > 200, "{learned}");
+    assert!(ros2_samples(&learned) > 200, "{learned}");
     // Nothing came over the UDP input port: all of it over ROS 2.
-    assert_eq!(learned["ports"]["input"][0], 0, "{learned}");
+    assert_eq!(udp_input(&learned), 0, "{learned}");
     // The peer stops publishing once it has seen this file, and reports what it received.
     std::fs::write(d.join("learned"), learned.to_string()).unwrap();
     let mut out = String::new();

@@ -14,33 +14,15 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use crossbeam_channel::Receiver;
-use serde_json::Value;
 
 use crate::channels::{Channels, index};
 use crate::config::Compression;
 use crate::controller::TickRecord;
 use crate::live::Live;
 
-/// Why a recording failed.
-#[derive(Debug, thiserror::Error)]
-pub enum RecordError {
-    /// The file could not be created or written.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// What went wrong.
-        source: std::io::Error,
-    },
-    /// The MCAP writer failed.
-    #[error("{path}: MCAP: {source}")]
-    Mcap {
-        /// The file.
-        path: PathBuf,
-        /// What went wrong.
-        source: mcap::McapError,
-    },
-}
+/// Why a recording failed, written or read back (one error for both: the file, the MCAP
+/// layer, or a message).
+pub use rhythm_io::recording::RecordingError as RecordError;
 
 /// Where the ticks go: a file, the live server, or both.
 #[derive(Debug, Default)]
@@ -206,84 +188,18 @@ pub fn record(
     Ok(written)
 }
 
-/// One tick read back from a recording (the fields the analyses use).
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct Recorded {
-    /// Wall-clock time of the tick (ns since the UNIX epoch).
-    pub time_ns: u64,
-    /// Mode word.
-    pub mode: String,
-    /// Ω per clock.
-    pub omega: Vec<f64>,
-    /// y per DOF.
-    pub y: Vec<f64>,
-    /// ỹ per DOF (NaN without a joint state).
-    pub measured: Vec<f64>,
-    /// The targets sent, if any.
-    pub targets: Option<Vec<f64>>,
-    /// Their velocities.
-    pub target_velocities: Vec<f64>,
-    /// Measured joint positions, if any.
-    pub joint_positions: Option<Vec<f64>>,
-    /// Deadlines skipped before the tick.
-    pub missed: u64,
-}
-
-fn floats(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .map(|a| a.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect())
-        .unwrap_or_default()
-}
+pub use rhythm_io::recording::{Recorded, parse};
 
 /// Reads a recording back, one [`Recorded`] per tick, in order.
 pub fn read(path: &Path) -> Result<Vec<Recorded>, RecordError> {
-    let bytes = std::fs::read(path).map_err(|source| RecordError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let mc = |source| RecordError::Mcap {
-        path: path.to_path_buf(),
-        source,
-    };
-    let mut ticks: Vec<Recorded> = Vec::new();
-    for message in mcap::MessageStream::new(&bytes).map_err(mc)? {
-        let message = message.map_err(mc)?;
-        let index = message.sequence as usize;
-        if ticks.len() <= index {
-            ticks.resize(index + 1, Recorded::default());
-        }
-        let tick = &mut ticks[index];
-        tick.time_ns = message.log_time;
-        let Ok(v) = serde_json::from_slice::<Value>(&message.data) else {
-            continue;
-        };
-        match message.channel.topic.as_str() {
-            "/rhythm/learner" => {
-                tick.mode = v["mode"].as_str().unwrap_or_default().to_owned();
-                tick.omega = floats(&v["omega"]);
-                tick.y = floats(&v["y"]);
-                tick.measured = floats(&v["measured"]);
-            }
-            "/rhythm/joint_commands" => {
-                let q = floats(&v["position"]);
-                tick.targets = (!q.is_empty()).then_some(q);
-                tick.target_velocities = floats(&v["velocity"]);
-            }
-            "/rhythm/joint_states" => {
-                let q = floats(&v["position"]);
-                tick.joint_positions = (!q.is_empty()).then_some(q);
-            }
-            "/rhythm/loop" => tick.missed = v["missed"].as_u64().unwrap_or(0),
-            _ => {}
-        }
-    }
-    Ok(ticks)
+    rhythm_io::recording::read(path)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use rhythm_robot::RobotModel;
+    use serde_json::Value;
 
     fn channels() -> Channels {
         Channels::new(vec!["x".into(), "y".into()], RobotModel::hoap2())

@@ -458,8 +458,24 @@ struct Control {
     set_modulation: Subscription<Float64MultiArray>,
 }
 
-/// Why a command did not reach the loop although it was well formed.
-const QUEUE_FULL: &str = "dropped: commands arrive faster than one a tick";
+/// Hands a control message's command to the loop, counting it as passed or refused (ill formed,
+/// or dropped by a full queue); returns what became of it, for the log.
+fn forward<E: std::fmt::Display>(
+    parsed: Result<Command, E>,
+    commands: &crossbeam_channel::Sender<Command>,
+    (passed, refused): (&mut u64, &mut u64),
+) -> String {
+    let what = match parsed {
+        Ok(command) if commands.try_send(command).is_ok() => {
+            *passed += 1;
+            return "passed to the loop".to_owned();
+        }
+        Ok(_) => "dropped: commands arrive faster than one a tick".to_owned(),
+        Err(e) => format!("refused: {e}"),
+    };
+    *refused += 1;
+    what
+}
 
 fn subscribe(
     mut demo: Subscription<Float64MultiArray>,
@@ -539,23 +555,12 @@ fn subscribe(
         };
         while let Ok(Some((msg, _info))) = c.set_mode.take() {
             let word = msg.data.trim();
-            let parsed = word.parse::<rhythm_wire::Mode>();
-            let sent = parsed
-                .as_ref()
-                .ok()
-                .map(|&m| commands.try_send(Command::Mode(m)).is_ok());
-            if sent == Some(true) {
-                stats.modes += 1;
-            } else {
-                stats.modes_refused += 1;
-            }
+            let what = forward(
+                word.parse::<rhythm_wire::Mode>().map(Command::Mode),
+                commands,
+                (&mut stats.modes, &mut stats.modes_refused),
+            );
             if let Some(held) = control_log.allow(std::time::Instant::now()) {
-                let what = match (sent, &parsed) {
-                    (Some(true), _) => "passed to the loop".to_owned(),
-                    (Some(false), _) => QUEUE_FULL.to_owned(),
-                    (None, Err(e)) => format!("refused: {e}"),
-                    (None, Ok(_)) => unreachable!("a parsed mode is sent"),
-                };
                 tracing::info!(
                     "ROS 2: {} `{}` {what} ({held} more held back from the log)",
                     topic::SET_MODE,
@@ -564,23 +569,12 @@ fn subscribe(
             }
         }
         while let Ok(Some((msg, _info))) = c.set_modulation.take() {
-            let parsed = modulation(&msg.data);
-            let sent = parsed
-                .as_ref()
-                .ok()
-                .map(|&m| commands.try_send(Command::Modulate(m)).is_ok());
-            if sent == Some(true) {
-                stats.modulations += 1;
-            } else {
-                stats.modulations_refused += 1;
-            }
+            let what = forward(
+                modulation(&msg.data).map(Command::Modulate),
+                commands,
+                (&mut stats.modulations, &mut stats.modulations_refused),
+            );
             if let Some(held) = control_log.allow(std::time::Instant::now()) {
-                let what = match (sent, &parsed) {
-                    (Some(true), _) => "passed to the loop".to_owned(),
-                    (Some(false), _) => QUEUE_FULL.to_owned(),
-                    (None, Err(e)) => format!("refused: {e}"),
-                    (None, Ok(_)) => unreachable!("a parsed modulation is sent"),
-                };
                 tracing::info!(
                     "ROS 2: {} {:?} {what} ({held} more held back from the log)",
                     topic::SET_MODULATION,

@@ -91,6 +91,8 @@ pub(crate) struct Clock {
     pub(crate) omega: f64,
     pub(crate) phase: f64,
     pub(crate) locked: bool,
+    /// Whether Φ followed the canonical system's phase this tick.
+    tracking: bool,
     /// Φ − (the canonical system's phase): set when learning resumes so that Φ does not jump,
     /// while the canonical system itself is left undisturbed.
     pub(crate) offset: f64,
@@ -140,6 +142,7 @@ impl Clock {
             phase: mid,
             omega,
             locked: self.locked,
+            tracking: self.tracking,
         };
         self.kernels.activate(mid, &mut tick.act);
     }
@@ -305,6 +308,7 @@ impl Learner {
                     omega: canonical.omega(),
                     phase: canonical.phase(),
                     locked: canonical.locked(),
+                    tracking: canonical.tracking(),
                     offset: 0.0,
                     replay_omega: canonical.omega(),
                     tempo: Tempo::new(1.0 / robust.min_frequency, params.dt),
@@ -525,6 +529,7 @@ impl Learner {
             c.omega = c.canonical.omega();
             c.phase = wrap(c.canonical.phase() + c.offset);
             c.locked = c.canonical.locked();
+            c.tracking = c.canonical.tracking();
             c.remap = c.canonical.take_remap();
             if c.remap.is_some() {
                 // The tempo's cycles and the fits' kept copies are of the old fundamental.
@@ -566,7 +571,12 @@ impl Learner {
             }
             if let Some(est) = d.sg.push(y_demo) {
                 let then = c.ticks.get(self.delay);
-                if c.settle == 0 && bridged == 0 && then.sample.locked && then.sample.omega > 0.0 {
+                if c.settle == 0
+                    && bridged == 0
+                    && then.sample.locked
+                    && then.sample.tracking
+                    && then.sample.omega > 0.0
+                {
                     if let Some(periods) = out.memory_periods {
                         d.out.set_lambda(crate::fastmath::exp(
                             -then.sample.omega * dt / (std::f64::consts::TAU * periods),

@@ -41,6 +41,8 @@ pub struct ClockSample {
     pub omega: f64,
     /// Whether the canonical system was locked.
     pub locked: bool,
+    /// Whether Φ followed the canonical system's phase (was not catching up with it).
+    pub tracking: bool,
 }
 
 /// The records of the last `capacity` ticks in a ring, overwritten in place.
@@ -111,6 +113,7 @@ mod tests {
                 phase: i as f64,
                 omega: 0.0,
                 locked: true,
+                tracking: true,
             };
         }
         assert_eq!(h.get(0).phase, 9.0);

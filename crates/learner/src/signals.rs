@@ -110,6 +110,17 @@ impl Signal {
     }
 }
 
+impl Signal {
+    /// The phase of the fundamental at time t, rad (unwrapped): the integral of
+    /// [`Signal::fundamental`], restarted at Fig. 10's onset (where the fundamental halves).
+    pub fn phase(self, t: f64) -> f64 {
+        match self {
+            Signal::Fig3 => fig3_phase(t),
+            _ => self.fundamental(t) * t,
+        }
+    }
+}
+
 /// ω_t of Fig. 3, rad/s.
 pub fn fig3_omega(t: f64) -> f64 {
     if t < 16.0 {

@@ -24,12 +24,6 @@ const SHORT_OF: &[(&str, bool, f64)] = &[
     // 5.1–9 s instead of 5 s in some seeds.
     ("fig7 OffsetDrift", false, 1.2),
     ("fig9 OffsetDrift", false, 1.2),
-    // After Fig. 3's last step the replayed sine's shape is 2.27 times the batch fit's error
-    // (1.44 with noise): the loop that follows each period rings for a few periods after a step
-    // of 23 %, and the shape of the last ten seconds carries it. (1.62 and 1.2 before the steady
-    // period supervisor, which real recordings need, was added.)
-    ("fig3 Plain", true, 2.4),
-    ("fig3 Plain noisy", true, 1.5),
     // Fig. 4's weak fundamental under a drifting offset: the loop, taking over from the
     // supervisor at 5 s, measures the fundamental 2.6 % low for a second; Ω is within 2 % from
     // 6.2 s on in 17 seeds of 20.

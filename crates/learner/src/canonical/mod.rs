@@ -119,6 +119,15 @@ impl Canonical {
         }
     }
 
+    /// Whether Φ follows the canonical system's own phase estimate rather than catching up with it
+    /// (always, but for the robust systems).
+    pub fn tracking(&self) -> bool {
+        match self {
+            Canonical::Pool(_) | Canonical::Fixed(_) => true,
+            Canonical::Robust(r) => r.tracking(),
+        }
+    }
+
     /// A change of the fundamental by an integer ratio since the last call, for the learner to
     /// re-map the weights onto the new phase.
     pub fn take_remap(&mut self) -> Option<robust::Remap> {

@@ -430,6 +430,16 @@ impl Robust {
         self.omega_mean.clamp(lo, hi)
     }
 
+    /// Whether Φ follows the oscillator's phase: its correction towards it is within its bound
+    /// (Φ is not still catching up with a phase it was seeded or re-seeded at, which would make
+    /// the weights learned meanwhile a smear of the shape over the phase).
+    pub fn tracking(&self) -> bool {
+        let target = wrap(self.osc.phase() + self.delta);
+        let error = wrap_pi(target - self.phase).abs();
+        let gain = KAPPA / TAU;
+        gain * error <= self.params.phase_margin
+    }
+
     /// Advances Φ by Ω·dt plus the bounded correction towards the oscillator's phase.
     #[inline]
     fn track(&mut self, dt: f64) {

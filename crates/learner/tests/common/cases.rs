@@ -7,11 +7,9 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
-use rhythm_learner::kernels::{Activation, Kernels};
 use rhythm_learner::lwr;
-use rhythm_learner::output::{Gains, OutputSystem};
-use rhythm_learner::params::CanonicalKind;
-use rhythm_learner::signals::{Signal, fig3_phase};
+use rhythm_learner::params::{CanonicalKind, Fit};
+use rhythm_learner::signals::Signal;
 use rhythm_learner::{Learner, LearnerMode, LearnerParams};
 use std::f64::consts::TAU;
 
@@ -138,12 +136,7 @@ impl Case {
 
     /// The true phase of the fundamental at t, rad (unwrapped).
     pub fn phase(&self, t: f64) -> f64 {
-        let base = self.warp(t);
-        match self.signal {
-            Signal::Fig3 => fig3_phase(base),
-            Signal::Fig10 if base > rhythm_learner::signals::FIG10_ONSET => TAU * base,
-            _ => self.signal.fundamental(base) * base,
-        }
+        self.signal.phase(self.warp(t))
     }
 
     /// Times after which the fundamental is stationary and a lock is due: the start, or Fig. 3's
@@ -339,18 +332,7 @@ fn shape_error(case: &Case, ys: &[f64]) -> f64 {
 /// derivative filter and g at the true baseline, replayed through the same output system at the
 /// true frequency; its aligned replay error relative to the clean RMS.
 pub fn batch_reference(case: &Case, params: &LearnerParams, seed: u64) -> f64 {
-    let dt = params.dt;
-    let out = &params.output;
-    let samples = case.samples(dt, seed);
-    let mut sg = rhythm_learner::derivative::SavitzkyGolay::new(
-        params.derivative.window,
-        params.derivative.degree,
-        dt,
-    );
-    let gains = Gains {
-        alpha_z: out.alpha_z,
-        beta_z: out.beta_z,
-    };
+    let samples = case.samples(params.dt, seed);
     let end = case.seconds;
     let period = TAU / case.fundamental(end);
     // The true baseline over the last period.
@@ -358,42 +340,20 @@ pub fn batch_reference(case: &Case, params: &LearnerParams, seed: u64) -> f64 {
         .map(|j| case.clean(end - period * j as f64 / 1000.0))
         .sum::<f64>()
         / 1000.0;
+    let truth = lwr::Truth {
+        phase: |t| case.phase(t),
+        omega: |t| case.fundamental(t),
+    };
     // Fit on the last five periods: about what the on-line fit remembers.
-    let from = (end - 5.0 * period).max(0.0);
-    let (mut phases, mut targets) = (Vec::new(), Vec::new());
-    let delay = sg.delay();
-    for (k, &y) in samples.iter().enumerate() {
-        if let Some(d) = sg.push(y) {
-            let t = (k as f64 - delay) * dt;
-            if t >= from {
-                let omega = case.fundamental(t);
-                phases.push(case.phase(t));
-                targets.push(gains.target(d.y, d.yd, d.ydd, omega, g));
-            }
-        }
-    }
-    let kernels = Kernels::new(out.n, out.width());
-    let w = lwr::fit(&kernels, &phases, &targets, 1.0, 1.0, None);
-    let mut sys = OutputSystem::new(out.n, gains, out.p0, out.lambda, out.p_max, g, 1.0);
-    sys.set_weights(&w);
-    sys.y = case.clean(end);
-    let omega = case.fundamental(end);
-    let mut act = Activation::new(out.n);
-    let settle = (period / dt).round() as usize;
-    let span = (period / dt).round() as usize;
-    let mut phase = case.phase(end);
-    let ys: Vec<f64> = (0..settle + span)
-        .map(|_| {
-            kernels.activate(
-                rhythm_learner::phase::wrap(phase + 0.5 * omega * dt),
-                &mut act,
-            );
-            sys.step(omega, &act, dt, None);
-            phase += omega * dt;
-            sys.y
-        })
-        .skip(settle)
-        .collect();
+    let ys = lwr::reference_replay(
+        params,
+        Fit::PerKernel,
+        &samples,
+        &truth,
+        g,
+        5.0,
+        case.clean(end),
+    );
     shape_error(case, &ys) / (case.rms * case.units())
 }
 

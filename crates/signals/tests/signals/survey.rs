@@ -8,6 +8,8 @@
 
 use crate::learned::{learned, replay_shape_error};
 use rhythm_io::Demo;
+use rhythm_learner::lwr;
+use rhythm_learner::params::Fit;
 use rhythm_learner::signals::Signal;
 use rhythm_learner::{Learner, LearnerMode, LearnerParams};
 use rhythm_signals::{HandParams, Shape};
@@ -159,6 +161,32 @@ fn replay_error(l: &mut Learner, signal: Signal, end: f64) -> f64 {
             l.y(0)
         })
         .collect();
+    shape_error(&replayed, signal, end)
+}
+
+/// The same error of the reference replay: the batch fit of the last five periods by `fit`, at the
+/// true phase and frequency, g at the mean of the last period, replayed at
+/// the true frequency ([`lwr::reference_replay`]); what the on-line fit's replay is measured
+/// against.
+fn batch_error(samples: &[f64], signal: Signal, end: f64, fit: Fit) -> f64 {
+    let n = (TAU / signal.fundamental(end) / DT).round() as usize;
+    let g = (0..n)
+        .map(|k| signal.value(end - (n - k) as f64 * DT))
+        .sum::<f64>()
+        / n as f64;
+    let truth = lwr::Truth {
+        phase: |t| signal.phase(t),
+        omega: |t| signal.fundamental(t),
+    };
+    let params = LearnerParams::default();
+    let replayed = lwr::reference_replay(&params, fit, samples, &truth, g, 5.0, signal.value(end));
+    shape_error(&replayed, signal, end)
+}
+
+/// RMS of `replayed` (one period, a value a tick) against the signal's last period at the best
+/// shift, % of its RMS.
+fn shape_error(replayed: &[f64], signal: Signal, end: f64) -> f64 {
+    let n = replayed.len();
     let exact: Vec<f64> = (0..n)
         .map(|k| signal.value(end - (n - k) as f64 * DT))
         .collect();
@@ -191,13 +219,20 @@ fn paper_rows() -> Vec<Row> {
             let verdict = l.quality().verdict.to_string();
             let learned_hz = l.learned_omega(0) / TAU;
             let replay = replay_error(&mut l, signal, seconds);
+            let clean: Vec<f64> = samples.iter().map(|s| s[0]).collect();
+            let own = batch_error(&clean, signal, seconds, LearnerParams::default().output.fit);
+            let per_kernel = batch_error(&clean, signal, seconds, Fit::PerKernel);
             Row {
                 what: format!("paper {}", signal.name()),
                 truth_hz: signal.fundamental(seconds) / TAU,
                 learned_hz,
                 lock_s: lock,
                 locked_end: share,
-                replay: format!("{replay:.1} % of RMS"),
+                replay: format!(
+                    "{replay:.1} % of RMS: {:.2}× its batch fit, {:.2}× per kernel",
+                    replay / own,
+                    replay / per_kernel
+                ),
                 verdict,
             }
         })

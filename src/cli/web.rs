@@ -105,7 +105,16 @@ pub fn run(args: WebArgs) -> Result<()> {
     // it interpolates between samples that have arrived rather than holding the newest.
     let input = &mut config.daemon.input;
     input.delay_ms = input.delay_ms.max(PAGE_DELAY_MS.min(0.5 * input.stale_ms));
-    let mut started = super::demo::start(&mut config, store, args.record.clone(), true)?;
+    let mut daemon = config.daemon.clone();
+    rhythm_demo::rig::hand_dofs(&mut daemon);
+    let setup = rhythm_demo::Setup {
+        model: super::demo::model(&daemon)?,
+        daemon,
+        learner: config.learner.clone(),
+        store,
+        recording: args.record.clone(),
+    };
+    let mut started = rhythm_demo::rig::start(setup, rhythm_sim::SimConfig::default(), true)?;
     let tap = started
         .tap
         .take()
@@ -114,7 +123,7 @@ pub fn run(args: WebArgs) -> Result<()> {
         args.listen,
         &args.origins,
         started.addrs,
-        started.key.clone(),
+        started.control.key.clone(),
         started.model.clone(),
         tap,
     )?;

@@ -5,7 +5,10 @@
 //! Ω ×2, the frequency ×2 and the amplitude ×1.3, and that no target was clamped.
 
 use crate::measure::{Wave, fundamental, phase_distance, series, wave};
-use crate::report::{Check, ScenarioReport, all_ok, safety_checks};
+use crate::report::{
+    AMPLITUDE_TOLERANCE, Check, FREQUENCY_TOLERANCE, RATIO_TOLERANCE, ScenarioReport, all_ok,
+    safety_checks,
+};
 use crate::rig::{Doubled, MIN_LEARN_S, Options, Setup, Started, Window, start};
 use anyhow::Result;
 use rhythm_daemon::config::{ArmName, DofSource, Space};
@@ -19,12 +22,6 @@ use serde::Serialize;
 use std::f64::consts::{PI, TAU};
 use std::time::Instant;
 
-/// Replayed frequency against the demonstration's, relative.
-const FREQUENCY_TOLERANCE: f64 = 0.04;
-/// Replayed amplitude against the demonstration's, relative.
-const AMPLITUDE_TOLERANCE: f64 = 0.12;
-/// A modulation's ratio, relative.
-const RATIO_TOLERANCE: f64 = 0.03;
 /// The hands' phase difference, rad.
 const PHASE_TOLERANCE: f64 = 0.15;
 

@@ -7,7 +7,10 @@
 //! that the replay starts from the measured posture, and that no target was clamped.
 
 use crate::measure::{Wave, series, wave};
-use crate::report::{Check, ScenarioReport, all_ok, safety_checks};
+use crate::report::{
+    AMPLITUDE_TOLERANCE, Check, FREQUENCY_TOLERANCE, RATIO_TOLERANCE, ScenarioReport, all_ok,
+    safety_checks,
+};
 use crate::rig::{Doubled, MIN_LEARN_S, Options, Setup, Started, TRANSITION_S, Window, start};
 use anyhow::{Result, bail};
 use rhythm_daemon::config::{DofSource, JointMap, Space};
@@ -17,12 +20,6 @@ use rhythm_wire::{Command, Mode};
 use serde::Serialize;
 use std::time::{Duration, Instant};
 
-/// Replayed frequency against the taught one, relative.
-const FREQUENCY_TOLERANCE: f64 = 0.04;
-/// Replayed amplitude against the taught one, relative.
-const AMPLITUDE_TOLERANCE: f64 = 0.12;
-/// The Ω ×2 frequency ratio, relative.
-const RATIO_TOLERANCE: f64 = 0.03;
 /// The first replayed target against the measured posture, rad.
 const START_TOLERANCE: f64 = 0.05;
 
@@ -37,7 +34,7 @@ pub fn check(options: &Options) -> Result<()> {
     if options.phase_s < 5.0 {
         bail!(
             "--phase must be at least 5 s for the kinesthetic scenario (two cycles of the \
-                 0.75 Hz movement after each switch's {TRANSITION_S} s transition), got {}",
+             0.75 Hz movement after each switch's {TRANSITION_S} s transition), got {}",
             options.phase_s
         );
     }

@@ -5,6 +5,13 @@ use crate::rig::{Finished, Settled};
 use rhythm_daemon::status::Status;
 use serde::Serialize;
 
+/// A replayed frequency against the taught or demonstrated one, relative.
+pub const FREQUENCY_TOLERANCE: f64 = 0.04;
+/// A replayed amplitude against the taught or demonstrated one, relative.
+pub const AMPLITUDE_TOLERANCE: f64 = 0.12;
+/// A modulation's ratio (Ω ×2, r ×1.3), relative.
+pub const RATIO_TOLERANCE: f64 = 0.03;
+
 /// One entry of a report's `checks`: ok when `measured` lies within `tolerance` of `asked`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Check {

@@ -332,6 +332,11 @@ fn shape_error(case: &Case, ys: &[f64]) -> f64 {
 /// derivative filter and g at the true baseline, replayed through the same output system at the
 /// true frequency; its aligned replay error relative to the clean RMS.
 pub fn batch_reference(case: &Case, params: &LearnerParams, seed: u64) -> f64 {
+    batch_reference_by(case, params, seed, Fit::PerKernel)
+}
+
+/// [`batch_reference`] with the weights fitted by `fit`.
+pub fn batch_reference_by(case: &Case, params: &LearnerParams, seed: u64, fit: Fit) -> f64 {
     let samples = case.samples(params.dt, seed);
     let end = case.seconds;
     let period = TAU / case.fundamental(end);
@@ -345,15 +350,7 @@ pub fn batch_reference(case: &Case, params: &LearnerParams, seed: u64) -> f64 {
         omega: |t| case.fundamental(t),
     };
     // Fit on the last five periods: about what the on-line fit remembers.
-    let ys = lwr::reference_replay(
-        params,
-        Fit::PerKernel,
-        &samples,
-        &truth,
-        g,
-        5.0,
-        case.clean(end),
-    );
+    let ys = lwr::reference_replay(params, fit, &samples, &truth, g, 5.0, case.clean(end));
     shape_error(case, &ys) / (case.rms * case.units())
 }
 

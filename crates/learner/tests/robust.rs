@@ -111,7 +111,8 @@ fn every_case_meets_its_bounds_for_20_random_initial_frequencies() {
 fn weights_learned_while_the_phase_catches_up_do_not_smear_the_shape() {
     // Fig. 9 locks at 5.4 s with Φ 2.5 rad behind its oscillator, which it catches up with over
     // four seconds; learned meanwhile, the shape smeared over the phase stays in a fit that
-    // remembers five periods (learned meanwhile, up to 1.48 times the batch fit here; now 1.08–1.11).
+    // remembers five periods (learned meanwhile: up to 1.48 times the batch fit here; not
+    // learned: 1.08–1.11).
     let case = Case::new(Signal::Fig9, Variation::Plain, 0.0);
     let reference = batch_reference_by(&case, &robust_params(0), 7, Fit::Global);
     for seed in seeds(5) {

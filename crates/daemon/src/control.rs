@@ -123,9 +123,36 @@ pub fn reply_text(text: &str) -> ReplyText {
 }
 
 /// Reads a hex key file (surrounding whitespace ignored).
-pub fn read_key(path: &std::path::Path) -> Result<ControlKey, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    ControlKey::from_hex(&text).map_err(|e| format!("{}: {e}", path.display()))
+pub fn read_key(path: &std::path::Path) -> Result<ControlKey, KeyFileError> {
+    let text = std::fs::read_to_string(path).map_err(|source| KeyFileError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    ControlKey::from_hex(&text).map_err(|source| KeyFileError::Invalid {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Why a key file gave no key; the text names the file.
+#[derive(Debug, thiserror::Error)]
+pub enum KeyFileError {
+    /// The file could not be read.
+    #[error("{}: {source}", path.display())]
+    Read {
+        /// The file.
+        path: std::path::PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// The file does not hold a key.
+    #[error("{}: {source}", path.display())]
+    Invalid {
+        /// The file.
+        path: std::path::PathBuf,
+        /// What is wrong with the key.
+        source: rhythm_wire::KeyError,
+    },
 }
 
 #[cfg(test)]

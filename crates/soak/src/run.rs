@@ -75,6 +75,12 @@ pub enum SoakError {
     /// The options cannot make a soak.
     #[error("{0}")]
     Options(String),
+    /// The control key could not be read.
+    #[error("control key: {0}")]
+    Key(#[from] rhythm_daemon::control::KeyFileError),
+    /// The hand motion's parameters are invalid.
+    #[error(transparent)]
+    Motion(#[from] rhythm_signals::SynthError),
     /// A process did not come up.
     #[error("{0}")]
     Start(String),
@@ -332,7 +338,7 @@ fn read_key(config: &DaemonConfig) -> Result<Option<rhythm_wire::ControlKey>, So
     }
     rhythm_daemon::control::read_key(&config.control.key_file)
         .map(Some)
-        .map_err(SoakError::Options)
+        .map_err(SoakError::Key)
 }
 
 /// Starts the load, the probe, the joint server and the daemon, in that order, so that the
@@ -446,8 +452,7 @@ pub fn run(opts: &SoakOptions) -> Result<Report, SoakError> {
         frequency_jitter: 0.0,
         ..HandParams::default()
     };
-    let motion = HandMotion::new(Shape::Figure8, params, seeds.motion)
-        .map_err(|e| SoakError::Options(e.to_string()))?;
+    let motion = HandMotion::new(Shape::Figure8, params, seeds.motion)?;
     rig.feeder = Some(
         Feeder::start(FeedConfig {
             to: daemon_config.net.input,

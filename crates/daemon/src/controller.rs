@@ -718,18 +718,7 @@ impl Controller {
                 } else {
                     Presence::NoData
                 };
-                let demo = present.then_some(&self.demo[..n]);
-                if self.learner.step(demo).is_err() {
-                    self.counters.rejected_samples += 1;
-                    self.counters.rejected_by_learner += 1;
-                    let _ = self.learner.step(None);
-                } else if present {
-                    self.since_checkpoint += 1;
-                    let learner = &self.learner;
-                    if (0..n).all(|d| learner.locked(learner.clock_of(d))) {
-                        self.counters.learned_ticks += 1;
-                    }
-                }
+                self.step_learner(present);
             }
             Mode::Learn => {
                 self.presence = self.inputs.sample_at(t, &mut self.raw[..n]);
@@ -738,21 +727,29 @@ impl Controller {
                     self.ranges.iter_mut().for_each(DofRange::reset);
                 }
                 let present = self.presence.present() && self.normalise();
-                let demo = present.then_some(&self.demo[..n]);
-                if self.learner.step(demo).is_err() {
-                    self.counters.rejected_samples += 1;
-                    self.counters.rejected_by_learner += 1;
-                    let _ = self.learner.step(None);
-                } else if present {
-                    self.since_checkpoint += 1;
-                    let learner = &self.learner;
-                    if (0..n).all(|d| learner.locked(learner.clock_of(d))) {
-                        self.counters.learned_ticks += 1;
-                    }
-                }
+                self.step_learner(present);
             }
         }
         self.counters.learner_ticks += 1;
+    }
+
+    /// One learning step, on the demonstration in `demo` when `present`: a sample the learner
+    /// refuses is counted and the step runs without it; a step on a sample with every DOF's
+    /// clock locked counts as learned.
+    fn step_learner(&mut self, present: bool) {
+        let n = self.n_dof;
+        let demo = present.then_some(&self.demo[..n]);
+        if self.learner.step(demo).is_err() {
+            self.counters.rejected_samples += 1;
+            self.counters.rejected_by_learner += 1;
+            let _ = self.learner.step(None);
+        } else if present {
+            self.since_checkpoint += 1;
+            let learner = &self.learner;
+            if (0..n).all(|d| learner.locked(learner.clock_of(d))) {
+                self.counters.learned_ticks += 1;
+            }
+        }
     }
 
     /// Teach mode: the measured joints at daemon time `t`, interpolated between the joint

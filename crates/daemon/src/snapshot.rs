@@ -5,32 +5,13 @@
 use rhythm_learner::primitive::{ClockState, DofState, FORMAT, VERSION};
 use rhythm_learner::{Learner, LearnerMode, LearnerParams, Primitive, Quality};
 
-/// One DOF of a snapshot.
-#[derive(Debug, Clone, PartialEq)]
-pub struct DofSnapshot {
-    /// The clock that drives it.
-    pub clock: usize,
-    /// Its weights.
-    pub w: Vec<f64>,
-    /// g (of replay when replaying, else of learning).
-    pub g: f64,
-    /// r (likewise).
-    pub r: f64,
-    /// y.
-    pub y: f64,
-    /// z.
-    pub z: f64,
-    /// The DOF's scale (the unit of the learner's feedback gains).
-    pub scale: f64,
-}
-
 /// The state of a learner that makes its primitive, in buffers of a fixed shape.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Snapshot {
     /// (Ω, Φ) per clock.
     pub clocks: Vec<(f64, f64)>,
-    /// Per DOF.
-    pub dofs: Vec<DofSnapshot>,
+    /// Per DOF, unnamed (the names are the I/O side's, given to [`Snapshot::to_primitive`]).
+    pub dofs: Vec<DofState>,
     /// Whether the learner was replaying.
     pub replaying: bool,
     /// What was learned, and whether it is usable.
@@ -43,7 +24,8 @@ impl Snapshot {
         Self {
             clocks: vec![(0.0, 0.0); learner.n_clocks()],
             dofs: (0..learner.n_dof())
-                .map(|d| DofSnapshot {
+                .map(|d| DofState {
+                    name: String::new(),
                     clock: 0,
                     w: vec![0.0; learner.weights(d).len()],
                     g: 0.0,
@@ -118,13 +100,7 @@ impl Snapshot {
                 .zip(names)
                 .map(|(d, name)| DofState {
                     name: name.clone(),
-                    clock: d.clock,
-                    w: d.w.clone(),
-                    g: d.g,
-                    r: d.r,
-                    y: d.y,
-                    z: d.z,
-                    scale: d.scale,
+                    ..d.clone()
                 })
                 .collect(),
             quality: Some(self.quality.clone()),

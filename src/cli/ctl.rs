@@ -1,12 +1,13 @@
 //! `rhythm ctl`: one command to a running daemon over its control port, signed with the key in
-//! `daemon.control.key_file` when there is one; prints the reply (JSON for `status` and
-//! `recognize`) and exits non-zero unless the daemon answered Ok. Its options go before or after
-//! the subcommand.
+//! `daemon.control.key_file` when there is one; prints the reply (`status` as aligned lines, or
+//! its JSON with `--json`; `recognize` as JSON) and exits non-zero unless the daemon answered Ok.
+//! Its options go before or after the subcommand.
 
 use super::ConfigArgs;
 use anyhow::{Result, anyhow, bail};
 use rhythm_daemon::client;
 use rhythm_daemon::control::read_key;
+use rhythm_daemon::status::Status;
 use rhythm_io::clip;
 use rhythm_wire::{Command, Modulation, Name, ReplyCode};
 use std::net::SocketAddr;
@@ -58,8 +59,13 @@ pub enum CtlCommand {
     },
     /// Rank the stored primitives by similarity to the current one.
     Recognize,
-    /// Print the daemon's status as JSON.
-    Status,
+    /// Print the daemon's status: mode, clocks, quality, the loop's timing and every counter by
+    /// name.
+    Status {
+        /// Print the status JSON the daemon sent (for scripts) instead.
+        #[arg(long)]
+        json: bool,
+    },
     /// Clear the robot's latched faults (forwarded to the joint server at daemon.robot.control)
     /// and restart the targets from its measured posture.
     ResetFault,
@@ -114,14 +120,20 @@ pub fn run(args: CtlArgs) -> Result<()> {
         CtlCommand::Save { name: n } => Command::Save(name(n)?),
         CtlCommand::Load { name: n } => Command::Load(name(n)?),
         CtlCommand::Recognize => Command::Recognize,
-        CtlCommand::Status => Command::Status,
+        CtlCommand::Status { .. } => Command::Status,
         CtlCommand::ResetFault => Command::ResetFault,
         CtlCommand::Shutdown => Command::Shutdown,
     };
     let timeout = Duration::from_millis(config.control.timeout_ms);
     let reply = client::request(to, key.as_ref(), command, timeout)?;
     let text = reply.text.as_str();
+    let readable = matches!(args.command, CtlCommand::Status { json: false });
     let shown = match serde_json::from_str::<serde_json::Value>(text) {
+        Ok(v) if v.is_object() && readable && reply.code == ReplyCode::Ok => {
+            let status = serde_json::from_value::<Status>(v)
+                .map_err(|e| anyhow!("the daemon's status does not read as a status: {e}"))?;
+            super::ctl_status::summary(&status).trim_end().to_owned()
+        }
         Ok(v) if v.is_object() => serde_json::to_string_pretty(&v)?,
         _ => text.to_owned(),
     };

@@ -1,6 +1,7 @@
 //! The subcommands: one module each, with its arguments and its `run`.
 
 pub mod ctl;
+mod ctl_status;
 pub mod daemon;
 pub mod demo;
 pub mod feed;

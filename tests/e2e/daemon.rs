@@ -189,14 +189,15 @@ fn ctl(dir: &Path, to: &str, args: &[&str]) -> Result<String, String> {
 }
 
 fn status(dir: &Path, to: &str) -> Status {
-    serde_json::from_str(&ctl(dir, to, &["status"]).expect("status")).expect("a daemon status")
+    serde_json::from_str(&ctl(dir, to, &["status", "--json"]).expect("status"))
+        .expect("a daemon status")
 }
 
 /// Polls status until `ready` holds, for at most `limit`.
 fn wait_for(dir: &Path, to: &str, limit: Duration, ready: impl Fn(&Status) -> bool) -> Status {
     let start = Instant::now();
     loop {
-        if let Ok(text) = ctl(dir, to, &["status"]) {
+        if let Ok(text) = ctl(dir, to, &["status", "--json"]) {
             let s: Status = serde_json::from_str(&text).unwrap();
             if ready(&s) {
                 return s;

@@ -103,7 +103,15 @@ pub(crate) fn status(dir: &Path, control: SocketAddr) -> Option<Status> {
     let to = control.to_string();
     let out = rhythm(
         dir,
-        &["ctl", "--config", "rhythm.toml", "--to", &to, "status"],
+        &[
+            "ctl",
+            "--config",
+            "rhythm.toml",
+            "--to",
+            &to,
+            "status",
+            "--json",
+        ],
     );
     out.status
         .success()

@@ -232,7 +232,7 @@ fn ms(ns: Option<u64>) -> Option<f64> {
     ns.map(|ns| round(ns as f64 / 1e6, 1))
 }
 
-/// The status of the daemon as `rhythm ctl status` prints it: the JSON text on the control
+/// The status of the daemon as `rhythm ctl status --json` prints it: the JSON text on the control
 /// socket is this struct, and every reader deserialises it. Counters that are zero are left
 /// out of the text; sections are left out (`None`) when the text would not fit one reply, and
 /// `truncated` says so.

@@ -49,7 +49,7 @@ impl ControlPath {
         }
     }
 
-    /// The daemon's status JSON, as `rhythm ctl status` prints it, or why there is none.
+    /// The daemon's status JSON, as `rhythm ctl status --json` prints it, or why there is none.
     pub fn status(&self) -> Result<String, String> {
         let reply = client::request(self.to, self.key.as_ref(), Command::Status, TIMEOUT)
             .map_err(|e| e.to_string())?;

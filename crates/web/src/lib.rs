@@ -9,7 +9,7 @@
 //! ```
 //!
 //! * [`http`] reads one bounded request head and serves the embedded page (`/`, `/app.js`), the
-//!   daemon's status JSON (`/status`, as `rhythm ctl status` prints it) and the WebSocket
+//!   daemon's status JSON (`/status`, as `rhythm ctl status --json` prints it) and the WebSocket
 //!   handshake (`/ws`).
 //! * [`guard`] holds the bounds: only this server's own Host and Origin, a token bucket per
 //!   page for messages and for pointer samples, one demonstrator at a time.

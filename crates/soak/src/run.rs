@@ -72,18 +72,39 @@ pub enum SoakError {
         /// The error.
         source: std::io::Error,
     },
-    /// The options cannot make a soak.
-    #[error("{0}")]
-    Options(String),
+    /// `--duration` is shorter than a soak.
+    #[error("--duration {0:?}: a soak needs at least 20 s (learning alone takes about 10 s)")]
+    TooShort(Duration),
+    /// `--frequency` is not one a demonstration can have.
+    #[error("--frequency {0}: the demonstration must be 0.2 to 3 Hz")]
+    Frequency(f64),
     /// The control key could not be read.
     #[error("control key: {0}")]
     Key(#[from] rhythm_daemon::control::KeyFileError),
     /// The hand motion's parameters are invalid.
     #[error(transparent)]
     Motion(#[from] rhythm_signals::SynthError),
-    /// A process did not come up.
-    #[error("{0}")]
-    Start(String),
+    /// A process exited before the soak began.
+    #[error("`rhythm {name}` exited at start ({status}); {}:\n{tail}", log.display())]
+    Exited {
+        /// The subcommand.
+        name: &'static str,
+        /// How it exited.
+        status: std::process::ExitStatus,
+        /// Its log.
+        log: PathBuf,
+        /// The log's last lines.
+        tail: String,
+    },
+    /// The joint server's states did not reach the daemon.
+    #[error("the daemon's robot link did not come up within 15 s; see {}", out.display())]
+    LinkDown {
+        /// The soak's output directory.
+        out: PathBuf,
+    },
+    /// The timer probe was gone at the end.
+    #[error("no probe")]
+    NoProbe,
 }
 
 fn io(what: impl Into<String>) -> impl FnOnce(std::io::Error) -> SoakError {
@@ -318,16 +339,10 @@ impl Soak<'_> {
 
 fn check(opts: &SoakOptions) -> Result<(), SoakError> {
     if opts.duration < Duration::from_secs(20) {
-        return Err(SoakError::Options(format!(
-            "--duration {:?}: a soak needs at least 20 s (learning alone takes about 10 s)",
-            opts.duration
-        )));
+        return Err(SoakError::TooShort(opts.duration));
     }
     if !(opts.demo_hz.is_finite() && (0.2..=3.0).contains(&opts.demo_hz)) {
-        return Err(SoakError::Options(format!(
-            "--frequency {}: the demonstration must be 0.2 to 3 Hz",
-            opts.demo_hz
-        )));
+        return Err(SoakError::Frequency(opts.demo_hz));
     }
     Ok(())
 }
@@ -405,22 +420,22 @@ fn wait_up(rig: &mut Rig, control: &Control, out: &Path) -> Result<(), SoakError
             if let Some(c) = child
                 && let Some(status) = c.exited()
             {
-                return Err(SoakError::Start(format!(
-                    "`rhythm {}` exited at start ({status}); {}:\n{}",
-                    c.name(),
-                    out.join(log).display(),
-                    tail(&out.join(log))
-                )));
+                let log = out.join(log);
+                return Err(SoakError::Exited {
+                    name: c.name(),
+                    status,
+                    tail: tail(&log),
+                    log,
+                });
             }
         }
         if control.status().is_some_and(|s| s.link_up()) {
             return Ok(());
         }
         if Instant::now() > up_by {
-            return Err(SoakError::Start(format!(
-                "the daemon's robot link did not come up within 15 s; see {}",
-                out.display()
-            )));
+            return Err(SoakError::LinkDown {
+                out: out.to_path_buf(),
+            });
         }
         std::thread::sleep(Duration::from_millis(100));
     }
@@ -519,7 +534,7 @@ fn finish(
         .probe
         .take()
         .map(Probe::stop)
-        .ok_or_else(|| SoakError::Start("no probe".into()))?;
+        .ok_or(SoakError::NoProbe)?;
     let memory_end = (
         soak.rig.daemon.as_ref().and_then(Child::memory),
         soak.rig.sim.as_ref().and_then(Child::memory),

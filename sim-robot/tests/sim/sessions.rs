@@ -222,10 +222,11 @@ proptest! {
             apply(&mut sim, op);
             check(&sim)?;
         }
-        // Afterwards the real sender, from any sequence, after a silence of the hold timeout
-        // (from the latest arrival, which may lie up to 1 s ahead) and a ResetFault: every
-        // target but a wrap's 0 is applied, and the arm follows.
-        steps(&mut sim, 1030);
+        // Afterwards the real sender, from any sequence, after a silence longer than the
+        // watchdog's fault timeout (500 ms) from the latest arrival (which may lie up to 1 s
+        // ahead: shorter, the watchdog may fire after the ResetFault, while a wrap's 0 is not
+        // applied) and a ResetFault: every target but a wrap's 0 is applied, and the arm follows.
+        steps(&mut sim, 1000 + 500 + 30);
         sim.reset_faults();
         let before = sim.stats().targets;
         let mut zeros = 0;

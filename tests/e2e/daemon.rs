@@ -5,7 +5,7 @@
 //! Every process binds port 0 and the test reads the address it got from its log, so parallel
 //! tests never race for a port.
 
-use crate::support::{deaf_port, field, repo, rhythm};
+use crate::support::{command, deaf_port, field, repo, rhythm};
 use crossbeam_channel::Receiver;
 use rand::{Rng, SeedableRng};
 use rhythm_daemon::status::Status;
@@ -14,7 +14,7 @@ use serde_json::Value;
 use std::io::BufRead as _;
 use std::net::UdpSocket;
 use std::path::Path;
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Stdio};
 use std::time::{Duration, Instant};
 
 /// A child process that is killed if the test ends early.
@@ -41,29 +41,31 @@ impl Drop for Proc {
     }
 }
 
-fn spawn(dir: &Path, args: &[&str]) -> Proc {
-    let child = Command::new(env!("CARGO_BIN_EXE_rhythm"))
-        .args(args)
-        .current_dir(dir)
-        .env("RUST_LOG", "warn")
+/// Starts `rhythm ARGS` in `dir` with its log at `level` to `log`, its output discarded.
+fn start(dir: &Path, args: &[&str], level: &str, log: Stdio) -> Child {
+    command(dir, args)
+        .env("RUST_LOG", level)
         .stdout(Stdio::null())
-        .stderr(Stdio::null())
+        .stderr(log)
         .spawn()
-        .expect("the rhythm binary runs");
-    Proc(child)
+        .expect("the rhythm binary runs")
+}
+
+fn spawn(dir: &Path, args: &[&str]) -> Proc {
+    Proc(start(dir, args, "warn", Stdio::null()))
+}
+
+/// `rhythm feed` of the synthetic figure-8 at 1.5 Hz to `to`, with the synth's `extra` options.
+fn feed_figure8(dir: &Path, to: &str, extra: &[&str]) -> Proc {
+    let mut args = vec!["feed", "--to", to, "synth", "figure8", "--frequency", "1.5"];
+    args.extend_from_slice(extra);
+    spawn(dir, &args)
 }
 
 /// Spawns with its log at `info` on a pipe, read line by line into the returned channel (the
 /// pipe is drained for the process's whole life).
 fn spawn_logged(dir: &Path, args: &[&str]) -> (Proc, Receiver<String>) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_rhythm"))
-        .args(args)
-        .current_dir(dir)
-        .env("RUST_LOG", "info")
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("the rhythm binary runs");
+    let mut child = start(dir, args, "info", Stdio::piped());
     let stderr = child.stderr.take().unwrap();
     let (tx, rx) = crossbeam_channel::unbounded();
     std::thread::spawn(move || {
@@ -231,20 +233,7 @@ fn learn_then_replay_through_the_simulated_arm_with_hot_switches() {
         &["--report", "sim.json"],
     );
     let c = control.as_str();
-    let _feed = spawn(
-        d,
-        &[
-            "feed",
-            "--to",
-            &to,
-            "synth",
-            "figure8",
-            "--frequency",
-            "1.5",
-            "--seed",
-            "3",
-        ],
-    );
+    let _feed = feed_figure8(d, &to, &["--seed", "3"]);
     // Learning: the clocks lock and the arm follows the learner's output.
     let learned = wait_for(d, c, Duration::from_secs(40), all_locked);
     assert_eq!(learned.link(), Some("up"), "{learned}");
@@ -361,18 +350,7 @@ fn kill_9_then_resume_continues_replay_from_the_checkpoint() {
         control,
     } = start_daemon(d, &["daemon", "--config", "rhythm.toml"]);
     let c = control.as_str();
-    let feed = spawn(
-        d,
-        &[
-            "feed",
-            "--to",
-            &to,
-            "synth",
-            "figure8",
-            "--frequency",
-            "1.5",
-        ],
-    );
+    let feed = feed_figure8(d, &to, &[]);
     let learned = wait_for(d, c, Duration::from_secs(40), |s| {
         all_locked(s) && s.checkpoints >= 3
     });

@@ -1,10 +1,11 @@
 //! `rhythm feed`: the binary's sources end to end into a test socket on loopback.
 
-use crate::support::{deaf_port, rhythm};
+use crate::support::{command, deaf_port, learn, ok, rhythm};
 use rhythm_wire::{InputSample, MAX_DATAGRAM, Message};
 use std::io::Write;
 use std::net::UdpSocket;
-use std::process::{Command, Stdio};
+use std::path::Path;
+use std::process::{Output, Stdio};
 use std::time::Duration;
 
 fn receiver() -> UdpSocket {
@@ -33,9 +34,8 @@ fn take(socket: &UdpSocket, n: usize) -> Vec<InputSample> {
 }
 
 /// Runs `rhythm feed ARGS` with `input` on its standard input.
-fn feed_with_stdin(args: &[&str], input: &str) -> std::process::Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_rhythm"))
-        .arg("feed")
+fn feed_with_stdin(args: &[&str], input: &str) -> Output {
+    let mut child = command(Path::new("."), &["feed"])
         .args(args)
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
@@ -49,6 +49,24 @@ fn feed_with_stdin(args: &[&str], input: &str) -> std::process::Output {
         .write_all(input.as_bytes())
         .unwrap();
     child.wait_with_output().unwrap()
+}
+
+/// Runs `rhythm feed synth circle` at 200 Hz for `seconds` to `to`.
+fn synth_circle_at_200_hz(seconds: f64, to: &str) -> Output {
+    rhythm(
+        Path::new("."),
+        &[
+            "feed",
+            "synth",
+            "circle",
+            "--rate",
+            "200",
+            "--seconds",
+            &seconds.to_string(),
+            "--to",
+            to,
+        ],
+    )
 }
 
 #[test]
@@ -110,30 +128,13 @@ fn feed_synth_csv_writes_a_demonstration_that_rhythm_learn_reads() {
             "f8.csv",
         ],
     );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(String::from_utf8_lossy(&out.stdout).contains("wrote 1200 rows of figure8"));
+    assert!(ok(&out).contains("wrote 1200 rows of figure8"));
     let text = std::fs::read_to_string(dir.path().join("f8.csv")).unwrap();
     assert!(text.starts_with("t,x,y\n0,"), "{}", &text[..40]);
-    let learn = rhythm(
+    ok(&learn(
         dir.path(),
-        &[
-            "learn",
-            "f8.csv",
-            "--primitive",
-            "p.json",
-            "--trace",
-            "trace.csv",
-        ],
-    );
-    assert!(
-        learn.status.success(),
-        "{}",
-        String::from_utf8_lossy(&learn.stderr)
-    );
+        &["f8.csv", "--primitive", "p.json", "--trace", "trace.csv"],
+    ));
     assert!(dir.path().join("p.json").exists());
 }
 
@@ -141,20 +142,7 @@ fn feed_synth_csv_writes_a_demonstration_that_rhythm_learn_reads() {
 fn feed_synth_sends_at_its_rate_for_its_duration() {
     let socket = receiver();
     let to = socket.local_addr().unwrap().to_string();
-    let out = rhythm(
-        std::path::Path::new("."),
-        &[
-            "feed",
-            "synth",
-            "circle",
-            "--rate",
-            "200",
-            "--seconds",
-            "0.5",
-            "--to",
-            &to,
-        ],
-    );
+    let out = synth_circle_at_200_hz(0.5, &to);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     // A sampling tick the source reached more than a period late is skipped and counted (the
@@ -262,20 +250,7 @@ fn feed_mouse_with_a_missing_device_names_it_and_the_way_to_look() {
 #[test]
 fn feed_with_nothing_listening_says_the_destination_refused() {
     let (_holder, to) = deaf_port();
-    let out = rhythm(
-        std::path::Path::new("."),
-        &[
-            "feed",
-            "synth",
-            "circle",
-            "--rate",
-            "200",
-            "--seconds",
-            "0.2",
-            "--to",
-            &to,
-        ],
-    );
+    let out = synth_circle_at_200_hz(0.2, &to);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     assert!(
@@ -288,7 +263,7 @@ fn feed_with_nothing_listening_says_the_destination_refused() {
 fn ctl_takes_its_options_after_the_subcommand_and_refuses_modulations_out_of_range() {
     let (_daemon, to) = deaf_port();
     let out = rhythm(
-        std::path::Path::new("."),
+        Path::new("."),
         &[
             "ctl",
             "status",
@@ -303,7 +278,7 @@ fn ctl_takes_its_options_after_the_subcommand_and_refuses_modulations_out_of_ran
     assert_eq!(out.status.code(), Some(1), "{stderr}");
     assert!(!stderr.contains("unexpected argument"), "{stderr}");
     let out = rhythm(
-        std::path::Path::new("."),
+        Path::new("."),
         &["ctl", "set", "r=100", "g=5", "omega=200", "--to", &to],
     );
     let stderr = String::from_utf8_lossy(&out.stderr);

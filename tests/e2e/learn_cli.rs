@@ -1,6 +1,6 @@
 //! `rhythm learn` and `rhythm replay` on files: outputs, continuity, and refusal of bad input.
 
-use crate::support::{files, repo, rhythm};
+use crate::support::{files, learn, learn_bundled_example, ok, rhythm};
 use std::fs;
 
 fn sine_csv(seconds: f64, rate: f64) -> String {
@@ -21,22 +21,10 @@ fn sine_csv(seconds: f64, rate: f64) -> String {
 fn learn_writes_a_trace_and_a_primitive_that_replay_continues() {
     let dir = tempfile::tempdir().unwrap();
     fs::write(dir.path().join("demo.csv"), sine_csv(15.0, 250.0)).unwrap();
-    let out = rhythm(
+    ok(&learn(
         dir.path(),
-        &[
-            "learn",
-            "demo.csv",
-            "--primitive",
-            "p.json",
-            "--trace",
-            "learn.csv",
-        ],
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+        &["demo.csv", "--primitive", "p.json", "--trace", "learn.csv"],
+    ));
     let trace = fs::read_to_string(dir.path().join("learn.csv")).unwrap();
     let header = trace.lines().next().unwrap();
     assert_eq!(
@@ -57,7 +45,7 @@ fn learn_writes_a_trace_and_a_primitive_that_replay_continues() {
     );
     let y_end = p["dofs"][0]["y"].as_f64().unwrap();
 
-    let out = rhythm(
+    ok(&rhythm(
         dir.path(),
         &[
             "replay",
@@ -69,12 +57,7 @@ fn learn_writes_a_trace_and_a_primitive_that_replay_continues() {
             "--set",
             "replay.r.y=2",
         ],
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    ));
     let replay = fs::read_to_string(dir.path().join("replay.csv")).unwrap();
     let mut lines = replay.lines();
     assert_eq!(lines.next().unwrap(), "t,omega,phase,x_y,y_y");
@@ -102,16 +85,9 @@ fn bad_input_exits_with_one_located_message_and_leaves_no_file() {
     for (text, location) in cases {
         let dir = tempfile::tempdir().unwrap();
         fs::write(dir.path().join("demo.csv"), text).unwrap();
-        let out = rhythm(
+        let out = learn(
             dir.path(),
-            &[
-                "learn",
-                "demo.csv",
-                "--primitive",
-                "p.json",
-                "--trace",
-                "t.csv",
-            ],
+            &["demo.csv", "--primitive", "p.json", "--trace", "t.csv"],
         );
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert!(!out.status.success(), "{text:?} was accepted");
@@ -130,29 +106,10 @@ fn a_config_typo_is_refused_by_name_before_anything_is_written() {
     let dir = tempfile::tempdir().unwrap();
     fs::write(dir.path().join("demo.csv"), sine_csv(2.0, 100.0)).unwrap();
     fs::write(dir.path().join("c.toml"), "[learner.output]\nlamda = 0.9\n").unwrap();
-    for args in [
-        vec![
-            "learn",
-            "demo.csv",
-            "--primitive",
-            "p.json",
-            "--trace",
-            "t.csv",
-            "--config",
-            "c.toml",
-        ],
-        vec![
-            "learn",
-            "demo.csv",
-            "--primitive",
-            "p.json",
-            "--trace",
-            "t.csv",
-            "--set",
-            "learner.outpt.n=3",
-        ],
-    ] {
-        let out = rhythm(dir.path(), &args);
+    for typo in [["--config", "c.toml"], ["--set", "learner.outpt.n=3"]] {
+        let mut args = vec!["demo.csv", "--primitive", "p.json", "--trace", "t.csv"];
+        args.extend(typo);
+        let out = learn(dir.path(), &args);
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert!(!out.status.success());
         assert!(
@@ -198,23 +155,7 @@ fn replay_refuses_a_file_that_is_not_a_primitive() {
 #[test]
 fn the_bundled_example_learns() {
     let dir = tempfile::tempdir().unwrap();
-    let demo = repo().join("config/examples/figure8.csv");
-    let out = rhythm(
-        dir.path(),
-        &[
-            "learn",
-            demo.to_str().unwrap(),
-            "--primitive",
-            "p.json",
-            "--trace",
-            "t.csv",
-        ],
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    learn_bundled_example(dir.path(), "t.csv");
 }
 
 /// A 2-DOF demonstration CSV, 20 s at 100 Hz, of `f(t) = [x, y]`.
@@ -267,20 +208,16 @@ fn recognize_ranks_the_same_shape_first_whatever_its_phase_baseline_and_speed() 
         };
         let csv = format!("{name}.csv");
         let trace = format!("{name}_trace.csv");
-        let args = [
-            "learn",
-            &csv,
-            "--primitive",
-            target.to_str().unwrap(),
-            "--trace",
-            &trace,
-        ];
-        let out = rhythm(dir.path(), &args);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        ok(&learn(
+            dir.path(),
+            &[
+                &csv,
+                "--primitive",
+                target.to_str().unwrap(),
+                "--trace",
+                &trace,
+            ],
+        ));
     }
     // Something in the library that is not a primitive is named on stderr and skipped.
     fs::write(lib.join("notes.json"), "{\"hello\": 1}").unwrap();
@@ -288,14 +225,10 @@ fn recognize_ranks_the_same_shape_first_whatever_its_phase_baseline_and_speed() 
         dir.path(),
         &["recognize", "query.json", "library", "--json"],
     );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let stdout = ok(&out);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("notes.json"), "{stderr}");
-    let ranked: Vec<serde_json::Value> = String::from_utf8_lossy(&out.stdout)
+    let ranked: Vec<serde_json::Value> = stdout
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())
         .collect();
@@ -308,12 +241,6 @@ fn recognize_ranks_the_same_shape_first_whatever_its_phase_baseline_and_speed() 
     let out = rhythm(dir.path(), &["recognize", "library/notes.json", "library"]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("notes.json"));
-}
-
-fn learn_in(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
-    let mut all = vec!["learn"];
-    all.extend_from_slice(args);
-    rhythm(dir, &all)
 }
 
 #[test]
@@ -355,7 +282,7 @@ fn no_output_may_be_an_input_or_another_output_by_any_spelling() {
         ),
     ];
     for (args, want) in cases {
-        let out = learn_in(dir.path(), args);
+        let out = learn(dir.path(), args);
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert!(
             !out.status.success() && stderr.contains(want),
@@ -390,22 +317,17 @@ fn huge_values_never_give_a_primitive_that_replay_refuses() {
         ));
     }
     fs::write(dir.path().join("big.csv"), text).unwrap();
-    let out = learn_in(
+    let out = learn(
         dir.path(),
         &["big.csv", "--primitive", "p.json", "--trace", "t.csv"],
     );
     let stderr = String::from_utf8_lossy(&out.stderr);
     if out.status.success() {
         // Whatever was written must load back.
-        let replay = rhythm(
+        ok(&rhythm(
             dir.path(),
             &["replay", "p.json", "--seconds", "1", "--trace", "r.csv"],
-        );
-        assert!(
-            replay.status.success(),
-            "{}",
-            String::from_utf8_lossy(&replay.stderr)
-        );
+        ));
     } else {
         assert!(stderr.contains("p.json"), "{stderr}");
         assert_eq!(files(dir.path()), ["big.csv"], "{stderr}");
@@ -417,7 +339,7 @@ fn a_huge_bad_value_is_quoted_in_a_few_bytes() {
     let dir = tempfile::tempdir().unwrap();
     let huge = "1".repeat(50_000_000) + "x";
     fs::write(dir.path().join("d.csv"), format!("t,x\n0,1\n0.01,{huge}\n")).unwrap();
-    let out = learn_in(
+    let out = learn(
         dir.path(),
         &["d.csv", "--primitive", "p.json", "--trace", "t.csv"],
     );
@@ -441,16 +363,11 @@ fn a_spreadsheet_export_with_a_byte_order_mark_and_bursty_stamps_learns() {
         text.push_str(&format!("{stamp},{x}\r\n"));
     }
     fs::write(dir.path().join("export.csv"), text).unwrap();
-    let out = learn_in(
+    let out = learn(
         dir.path(),
         &["export.csv", "--primitive", "p.json", "--trace", "t.csv"],
     );
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let stdout = ok(&out);
     assert!(
         stdout.contains("500 of 1500 rows repeated the previous time stamp"),
         "{stdout}"
@@ -463,7 +380,7 @@ fn a_spreadsheet_export_with_a_byte_order_mark_and_bursty_stamps_learns() {
 fn an_unwritable_output_names_the_path_asked_for_and_leaves_nothing() {
     let dir = tempfile::tempdir().unwrap();
     fs::write(dir.path().join("demo.csv"), sine_csv(2.0, 100.0)).unwrap();
-    let out = learn_in(
+    let out = learn(
         dir.path(),
         &[
             "demo.csv",
@@ -485,7 +402,7 @@ fn an_unwritable_output_names_the_path_asked_for_and_leaves_nothing() {
 #[test]
 fn the_shipped_example_and_configuration_are_found_from_any_directory() {
     let dir = tempfile::tempdir().unwrap();
-    let out = learn_in(
+    let out = learn(
         dir.path(),
         &[
             "config/examples/figure8.csv",

@@ -1,7 +1,7 @@
 //! `rhythm plot` on what `rhythm learn`, `rhythm replay` and the daemon's recorder write, and
 //! `rhythm repro`: the pictures are written, of the size reported, and well-formed.
 
-use crate::support::{repo, rhythm};
+use crate::support::{learn_bundled_example, ok, repo, rhythm};
 use std::fs;
 use std::path::Path;
 
@@ -49,30 +49,10 @@ fn svg_texts(path: &Path, size: (u32, u32)) -> Vec<String> {
         .collect()
 }
 
-fn ok(out: &std::process::Output) -> String {
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout.clone()).unwrap()
-}
-
 #[test]
 fn a_learned_trace_and_its_replay_plot_as_svg_and_png() {
     let dir = tempfile::tempdir().unwrap();
-    let demo = repo().join("config/examples/figure8.csv");
-    ok(&rhythm(
-        dir.path(),
-        &[
-            "learn",
-            demo.to_str().unwrap(),
-            "--primitive",
-            "p.json",
-            "--trace",
-            "learn.csv",
-        ],
-    ));
+    learn_bundled_example(dir.path(), "learn.csv");
     let stdout = ok(&rhythm(
         dir.path(),
         &["plot", "learn.csv", "--out", "learn.svg"],

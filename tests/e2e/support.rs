@@ -4,13 +4,50 @@ use std::net::UdpSocket;
 use std::path::Path;
 use std::process::{Command, Output};
 
+/// The built `rhythm` binary with `args`, to run in `dir`.
+pub fn command(dir: &Path, args: &[&str]) -> Command {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_rhythm"));
+    command.args(args).current_dir(dir);
+    command
+}
+
 /// Runs `rhythm` with `args` in `dir`.
 pub fn rhythm(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rhythm"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("the rhythm binary runs")
+    command(dir, args).output().expect("the rhythm binary runs")
+}
+
+/// Runs `rhythm learn` with `args` in `dir`.
+pub fn learn(dir: &Path, args: &[&str]) -> Output {
+    let mut all = vec!["learn"];
+    all.extend_from_slice(args);
+    rhythm(dir, &all)
+}
+
+/// Learns the bundled `config/examples/figure8.csv` in `dir` into `p.json`, its trace into
+/// `trace`.
+pub fn learn_bundled_example(dir: &Path, trace: &str) {
+    let demo = repo().join("config/examples/figure8.csv");
+    ok(&learn(
+        dir,
+        &[
+            demo.to_str().unwrap(),
+            "--primitive",
+            "p.json",
+            "--trace",
+            trace,
+        ],
+    ));
+}
+
+/// The standard output of a run that must succeed (its standard error is the panic message if
+/// it did not).
+pub fn ok(out: &Output) -> String {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout.clone()).expect("UTF-8 on standard output")
 }
 
 /// The file names in `dir`, sorted.

@@ -36,17 +36,7 @@ fn svg_texts(path: &Path, size: (u32, u32)) -> Vec<String> {
             .count()
             > 10
     );
-    doc.descendants()
-        .filter(|n| n.has_tag_name("text"))
-        .map(|n| {
-            n.descendants()
-                .filter(|c| c.is_text())
-                .filter_map(|c| c.text())
-                .collect::<String>()
-                .trim()
-                .to_string()
-        })
-        .collect()
+    rhythm_testkit::svg::texts(&doc)
 }
 
 #[test]

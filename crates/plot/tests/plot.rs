@@ -66,18 +66,7 @@ fn check_svg(svg: &str, figure: &Figure) {
     for n in doc.descendants().filter(|n| n.is_element()) {
         *counts.entry(n.tag_name().name()).or_default() += 1;
     }
-    let texts: Vec<String> = doc
-        .descendants()
-        .filter(|n| n.has_tag_name("text"))
-        .map(|n| {
-            n.descendants()
-                .filter(|c| c.is_text())
-                .filter_map(|c| c.text())
-                .collect::<String>()
-                .trim()
-                .to_string()
-        })
-        .collect();
+    let texts = rhythm_testkit::svg::texts(&doc);
     for p in &figure.panels {
         assert!(
             texts.contains(&p.title),

@@ -220,20 +220,13 @@ impl JointServo {
         let error = set_point.position - self.position;
         let velocity_error = set_point.velocity - self.velocity;
         let unsaturated = p.kp * error + self.integral + p.kd * velocity_error;
-        let torque = unsaturated.clamp(-self.torque_max, self.torque_max);
         let saturated = unsaturated.abs() >= self.torque_max;
         // Conditional integration: while saturated, only integrate errors that lead out of it.
         if !saturated || error * unsaturated < 0.0 {
             self.integral =
                 (self.integral + p.ki * error * dt).clamp(-p.integral_limit, p.integral_limit);
         }
-        let impact_speed = self.integrate(torque, load, dt);
-        StepReport {
-            error,
-            torque,
-            saturated,
-            impact_speed,
-        }
+        self.drive(error, unsaturated, load, dt)
     }
 
     /// Sets the integral term's torque (clamped to its limit): how a servo takes over from
@@ -285,8 +278,14 @@ impl JointServo {
         if v_allowed != v_star {
             u += (v_allowed - v_star) * damped * inertia / dt;
         }
-        let torque = u.clamp(-self.torque_max, self.torque_max);
-        let saturated = u.abs() >= self.torque_max;
+        self.drive(error, u, load, dt)
+    }
+
+    /// The motor torque `demanded`, clamped to the torque limit, drives the plant over one step
+    /// of `dt` seconds; the step's report, with the position error `error` it started from.
+    fn drive(&mut self, error: f64, demanded: f64, load: Load, dt: f64) -> StepReport {
+        let torque = demanded.clamp(-self.torque_max, self.torque_max);
+        let saturated = demanded.abs() >= self.torque_max;
         let impact_speed = self.integrate(torque, load, dt);
         StepReport {
             error,
@@ -365,15 +364,26 @@ mod tests {
         (params, limits)
     }
 
+    /// A servo at `position` between stops right at its position limits.
+    fn between_stops(params: ServoParams, limits: &JointLimits, position: f64) -> JointServo {
+        JointServo::new(params, limits, HardStops::around(limits, 0.0), position)
+    }
+
+    /// The load of inertia `inertia` (kg·m²) under gravity torque `gravity` and external torque
+    /// `external` (N·m).
+    fn load(inertia: f64, gravity: f64, external: f64) -> Load {
+        Load {
+            inertia,
+            gravity,
+            external,
+        }
+    }
+
     #[test]
     fn coulomb_friction_holds_a_joint_against_a_small_torque_and_never_reverses_it() {
         let (params, limits) = unpowered(0);
-        let mut s = JointServo::new(params, &limits, HardStops::around(&limits, 0.0), 0.5);
-        let load = Load {
-            inertia: 2e-3,
-            gravity: 0.0,
-            external: 0.9 * params.coulomb_friction,
-        };
+        let mut s = between_stops(params, &limits, 0.5);
+        let load = load(2e-3, 0.0, 0.9 * params.coulomb_friction);
         for _ in 0..1000 {
             s.step(SetPoint::default(), load, 1e-3);
         }
@@ -399,12 +409,8 @@ mod tests {
     fn a_stop_is_inelastic_and_counts_one_hit_per_contact() {
         let (p, limits) = unpowered(3);
         let stops = HardStops::around(&limits, 0.0);
-        let mut s = JointServo::new(p, &limits, stops, 0.0);
-        let push = Load {
-            inertia: 2e-3,
-            gravity: 0.0,
-            external: 1.0,
-        };
+        let mut s = between_stops(p, &limits, 0.0);
+        let push = load(2e-3, 0.0, 1.0);
         let mut hits = Vec::new();
         for _ in 0..200 {
             if let Some(v) = s.step(SetPoint::default(), push, 1e-3).impact_speed {
@@ -440,15 +446,10 @@ mod tests {
     #[test]
     fn the_integral_does_not_wind_up_while_saturated() {
         let (params, limits) = joint(0);
-        let stops = HardStops::around(&limits, 0.0);
-        let mut s = JointServo::new(params, &limits, stops, 0.0);
+        let mut s = between_stops(params, &limits, 0.0);
         // Blocked by a load far beyond the torque limit: the error stays large and the output
         // saturated; the integral must not grow beyond what it had.
-        let blocked = Load {
-            inertia: 5e-3,
-            gravity: -20.0,
-            external: 0.0,
-        };
+        let blocked = load(5e-3, -20.0, 0.0);
         let target = SetPoint {
             position: 0.0,
             velocity: 0.0,

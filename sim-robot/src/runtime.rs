@@ -730,26 +730,14 @@ mod tests {
         );
         // A 110 ms pause: the 110 missed steps plus the one due.
         let d = p.deadline(now);
-        let plan = p.plan(d + 110 * MS, now);
-        assert_eq!(
-            plan,
-            Plan {
-                steps: 111,
-                lost: Duration::ZERO
-            }
-        );
+        let Plan { steps, lost } = p.plan(d + 110 * MS, now);
+        assert_eq!((steps, lost), (111, Duration::ZERO));
         now += 111 * MS;
         assert_eq!(p.deadline(now), d + 111 * MS);
         // A 500 ms pause: the cap, and 301 ms lost; the schedule moves on from the wake-up.
         let d = p.deadline(now);
-        let plan = p.plan(d + 500 * MS, now);
-        assert_eq!(
-            plan,
-            Plan {
-                steps: 200,
-                lost: 301 * MS
-            }
-        );
+        let Plan { steps, lost } = p.plan(d + 500 * MS, now);
+        assert_eq!((steps, lost), (200, 301 * MS));
         now += 200 * MS;
         assert_eq!(p.lost(), 301 * MS);
         assert_eq!(p.deadline(now), d + 501 * MS);

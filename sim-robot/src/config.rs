@@ -341,6 +341,23 @@ fn profile(
     }
 }
 
+/// Checks that a direction's drop, duplicate and reorder ratios are probabilities in [0, 1];
+/// `keys` name them in that order.
+fn probabilities(keys: [&'static str; 3], faults: &FaultProfile) -> Result<(), ConfigError> {
+    let ratios = [faults.drop, faults.duplicate, faults.reorder];
+    match keys
+        .into_iter()
+        .zip(ratios)
+        .find(|(_, x)| !(0.0..=1.0).contains(x))
+    {
+        Some((key, _)) => Err(ConfigError::Invalid {
+            key,
+            reason: "must be a probability in [0, 1]".to_owned(),
+        }),
+        None => Ok(()),
+    }
+}
+
 /// Parses the value of a `--set`: a TOML value if it is one (`3`, `0.5`, `true`, `"x"`,
 /// `[1, 2]`), else the text as a string (so `--set network.listen=127.0.0.1:7500` works).
 fn parse_value(text: &str) -> toml::Value {
@@ -535,17 +552,11 @@ impl SimConfig {
         if !(h.fault_speed.is_finite() && h.fault_speed >= 0.0) {
             return invalid("hard_stops.fault_speed", "must be finite and >= 0");
         }
-        let ratio = |x: f64| (0.0..=1.0).contains(&x);
         let f = &self.faults;
-        for (key, x) in [
-            ("faults.drop", f.drop),
-            ("faults.duplicate", f.duplicate),
-            ("faults.reorder", f.reorder),
-        ] {
-            if !ratio(x) {
-                return invalid(key, "must be a probability in [0, 1]");
-            }
-        }
+        probabilities(
+            ["faults.drop", "faults.duplicate", "faults.reorder"],
+            &self.target_faults(),
+        )?;
         if f.pause_ms > 10_000 {
             return invalid("faults.pause_ms", "must be at most 10000");
         }
@@ -555,16 +566,14 @@ impl SimConfig {
                 "must be longer than faults.pause_ms",
             );
         }
-        let s = &self.state_faults;
-        for (key, x) in [
-            ("state_faults.drop", s.drop),
-            ("state_faults.duplicate", s.duplicate),
-            ("state_faults.reorder", s.reorder),
-        ] {
-            if !ratio(x) {
-                return invalid(key, "must be a probability in [0, 1]");
-            }
-        }
+        probabilities(
+            [
+                "state_faults.drop",
+                "state_faults.duplicate",
+                "state_faults.reorder",
+            ],
+            &self.state_faults(),
+        )?;
         for p in &self.push {
             if usize::from(p.joint) >= JOINT_COUNT {
                 return invalid("push.joint", "must be in 0..=7");

@@ -6,6 +6,27 @@ use std::path::Path;
 use std::process::{Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
+/// The log file a child's standard error goes to.
+#[derive(Debug, Clone, Copy)]
+pub enum Log<'a> {
+    /// A new file (one there already is truncated).
+    Fresh(&'a Path),
+    /// Appended to (created if there is none), as when a process is started again.
+    Append(&'a Path),
+}
+
+impl Log<'_> {
+    fn open(self) -> std::io::Result<std::fs::File> {
+        match self {
+            Log::Fresh(path) => std::fs::File::create(path),
+            Log::Append(path) => std::fs::OpenOptions::new()
+                .create(true)
+                .append(true)
+                .open(path),
+        }
+    }
+}
+
 /// A child process; dropping it kills it (SIGKILL) unless it has exited.
 #[derive(Debug)]
 pub struct Child {
@@ -14,45 +35,20 @@ pub struct Child {
 }
 
 impl Child {
-    /// Starts `exe args…` in `dir`, its standard error to a new `log` and its output discarded.
+    /// Starts `exe args…` in `dir`, its standard error to `log` and its output discarded.
     pub fn spawn(
         name: &'static str,
         exe: &Path,
         args: &[String],
         dir: &Path,
-        log: &Path,
-    ) -> std::io::Result<Child> {
-        Self::start(name, exe, args, dir, std::fs::File::create(log)?)
-    }
-
-    /// As [`spawn`](Self::spawn), appending to `log`.
-    pub fn spawn_appending(
-        name: &'static str,
-        exe: &Path,
-        args: &[String],
-        dir: &Path,
-        log: &Path,
-    ) -> std::io::Result<Child> {
-        let file = std::fs::OpenOptions::new()
-            .create(true)
-            .append(true)
-            .open(log)?;
-        Self::start(name, exe, args, dir, file)
-    }
-
-    fn start(
-        name: &'static str,
-        exe: &Path,
-        args: &[String],
-        dir: &Path,
-        stderr: std::fs::File,
+        log: Log,
     ) -> std::io::Result<Child> {
         let child = Command::new(exe)
             .args(args)
             .current_dir(dir)
             .stdin(Stdio::null())
             .stdout(Stdio::null())
-            .stderr(stderr)
+            .stderr(log.open()?)
             .spawn()?;
         Ok(Child { name, child })
     }
@@ -174,7 +170,7 @@ mod tests {
             Path::new("/bin/sleep"),
             &["30".to_owned()],
             &dir,
-            &log,
+            Log::Fresh(&log),
         )
         .unwrap();
         assert_eq!(child.name(), "sleeper");

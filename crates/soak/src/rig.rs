@@ -14,7 +14,7 @@ use rhythm_learner::LearnerParams;
 use rhythm_wire::{Command, ControlKey, ReplyCode};
 use serde_json::Value;
 
-use crate::child::Child;
+use crate::child::{Child, Log};
 
 /// The demonstration's pixel ranges that map onto the workspace (a figure-8 of 150 px ± 10 %
 /// about the origin; screen y grows downwards).
@@ -122,7 +122,7 @@ pub fn start_sim(
     .map(str::to_owned)
     .to_vec();
     args.extend_from_slice(extra);
-    Child::spawn("sim", exe, &args, dir, &dir.join("sim.log"))
+    Child::spawn("sim", exe, &args, dir, Log::Fresh(&dir.join("sim.log")))
 }
 
 /// Writes `config` to `dir/rhythm.toml` and starts `rhythm daemon --config` on it with `extra`
@@ -141,7 +141,13 @@ pub fn start_daemon(
     let mut args = vec!["daemon".to_owned(), "--config".to_owned()];
     args.push(path.display().to_string());
     args.extend_from_slice(extra);
-    Child::spawn_appending("daemon", exe, &args, dir, &dir.join("daemon.log"))
+    Child::spawn(
+        "daemon",
+        exe,
+        &args,
+        dir,
+        Log::Append(&dir.join("daemon.log")),
+    )
 }
 
 /// Commands to the daemon (signed with its key, if it has one) and the joint server.

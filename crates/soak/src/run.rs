@@ -16,7 +16,7 @@ use rhythm_signals::{HandMotion, HandParams, Shape};
 use rhythm_wire::{Command, Mode, Modulation, ReplyCode};
 use serde_json::Value;
 
-use crate::child::{Child, Memory};
+use crate::child::{Child, Log, Memory};
 use crate::feeder::{FeedConfig, Feeder};
 use crate::plan::{Action, Expect, Plan};
 use crate::probe::{Probe, daemon_timing};
@@ -359,7 +359,13 @@ fn start(
             "--duration".to_owned(),
             (opts.duration.as_secs() + 60).to_string(),
         ];
-        let load = Child::spawn("load", &opts.exe, &args, out, &out.join("load.log"));
+        let load = Child::spawn(
+            "load",
+            &opts.exe,
+            &args,
+            out,
+            Log::Fresh(&out.join("load.log")),
+        );
         rig.load = Some(load.map_err(io("cannot start the load"))?);
     }
     let timing = daemon_timing(daemon, opts.learner.dt);

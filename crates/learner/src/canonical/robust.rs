@@ -128,6 +128,34 @@ impl Oscillator {
             Oscillator::Pll { demod, .. } => demod.phase(),
         }
     }
+
+    /// Takes a correction of the frequency: the Fourier series divides, multiplies or is set; the
+    /// PLL's reference is moved to the new frequency and its loop starts over (the rate at zero,
+    /// the phase detector re-seeded). Any other verdict changes nothing.
+    fn correct(&mut self, correction: Verdict) {
+        match self {
+            Oscillator::Fourier(f) => match correction {
+                Verdict::Divide(k) => f.divide(k),
+                Verdict::Multiply(k) => f.multiply(k),
+                Verdict::Reseed(omega) => f.set_omega(omega),
+                Verdict::Agree | Verdict::Doubt | Verdict::Aperiodic => {}
+            },
+            Oscillator::Pll {
+                reference,
+                demod,
+                rate,
+            } => {
+                *reference = match correction {
+                    Verdict::Divide(k) => *reference / k as f64,
+                    Verdict::Multiply(k) => *reference * k as f64,
+                    Verdict::Reseed(omega) => omega,
+                    Verdict::Agree | Verdict::Doubt | Verdict::Aperiodic => return,
+                };
+                *rate = 0.0;
+                demod.reseeded();
+            }
+        }
+    }
 }
 
 /// The robust canonical system.
@@ -604,60 +632,17 @@ impl Robust {
             // that drifts would otherwise be re-seeded to its lagging estimate forever.
             self.refine_left = ((3.0 * TAU / omega / EVALUATION_INTERVAL).ceil() as usize).max(3);
         }
-        let factor = match (correction, &mut self.osc) {
-            (Verdict::Divide(k), Oscillator::Fourier(f)) => {
-                f.divide(k);
-                k as f64
-            }
-            (Verdict::Multiply(k), Oscillator::Fourier(f)) => {
-                f.multiply(k);
-                1.0 / k as f64
-            }
-            (
-                Verdict::Divide(_) | Verdict::Multiply(_),
-                Oscillator::Pll {
-                    reference,
-                    demod,
-                    rate,
-                },
-            ) => {
-                *rate = 0.0;
-                demod.reseeded();
-                // The returned factor maps ω to ω / factor.
-                match correction {
-                    Verdict::Divide(k) => {
-                        *reference /= k as f64;
-                        k as f64
-                    }
-                    Verdict::Multiply(k) => {
-                        *reference *= k as f64;
-                        1.0 / k as f64
-                    }
-                    _ => unreachable!("matched above"),
-                }
-            }
-            (Verdict::Reseed(omega), Oscillator::Fourier(f)) => {
-                f.set_omega(omega);
+        self.osc.correct(correction);
+        // The factor maps ω to ω / factor.
+        let factor = match correction {
+            Verdict::Divide(k) => k as f64,
+            Verdict::Multiply(k) => 1.0 / k as f64,
+            Verdict::Reseed(omega) => {
                 self.omega_mean = omega;
                 self.seeded = true;
                 return;
             }
-            (
-                Verdict::Reseed(omega),
-                Oscillator::Pll {
-                    reference,
-                    demod,
-                    rate,
-                },
-            ) => {
-                *reference = omega;
-                *rate = 0.0;
-                demod.reseeded();
-                self.omega_mean = omega;
-                self.seeded = true;
-                return;
-            }
-            (Verdict::Agree | Verdict::Doubt | Verdict::Aperiodic, _) => return,
+            Verdict::Agree | Verdict::Doubt | Verdict::Aperiodic => return,
         };
         self.omega_mean /= factor;
         // The new reading is a multiple of the old frequency, which was itself off by up to the

@@ -28,6 +28,11 @@ struct Measured {
     dt: f64,
 }
 
+/// An RMS and its share of the signal's spread: `rms (p.pp %what)`.
+fn rms_share(rms: f64, signal: f64, what: &str) -> String {
+    format!("{} ({:.2} %{what})", num(rms, 4, ""), 100.0 * rms / signal)
+}
+
 /// Regenerates Fig. 7.
 pub fn reproduce() -> Result<Reproduction, ReproError> {
     let mut errors = time_panel("learning error y_demo − y, last 2 s", "error");
@@ -74,20 +79,19 @@ pub fn reproduce() -> Result<Reproduction, ReproError> {
         .panel(errors)
         .panel(shown);
     let falling = measured.windows(2).all(|w| w[1].error < w[0].error);
-    let list =
-        |f: &dyn Fn(&Measured) -> String| measured.iter().map(f).collect::<Vec<_>>().join(", ");
+    // One entry per N: `N = n: ` and what `f` says of its measurement.
+    let list = |f: &dyn Fn(&Measured) -> String| {
+        measured
+            .iter()
+            .map(|m| format!("N = {}: {}", m.n, f(m)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
     let claims = vec![
         Claim::judged(
             "RMS of y_demo − y over 10–20 s for N = 10, 25, 50 (falls as N grows)",
             "\"the error of learning decreases with the increase of the number of Gaussian-like kernel functions\"",
-            list(&|m| {
-                format!(
-                    "N = {}: {} ({:.2} %)",
-                    m.n,
-                    num(m.error, 4, ""),
-                    100.0 * m.error / m.signal
-                )
-            }),
+            list(&|m| rms_share(m.error, m.signal, "")),
             falling,
         ),
         Claim::judged(
@@ -95,8 +99,7 @@ pub fn reproduce() -> Result<Reproduction, ReproError> {
             "\"mainly due to a very slight (one or two sample times) delay of the learned signal\"",
             list(&|m| {
                 format!(
-                    "N = {}: {} ticks ({})",
-                    m.n,
+                    "{} ticks ({})",
                     m.lag,
                     num(m.lag as f64 * m.dt * 1e3, 0, "ms")
                 )
@@ -106,14 +109,7 @@ pub fn reproduce() -> Result<Reproduction, ReproError> {
         Claim::judged(
             "RMS left once that delay is taken out (below half the RMS error: the delay dominates)",
             "\"the error, which is quite small, is mainly due to ... delay\"",
-            list(&|m| {
-                format!(
-                    "N = {}: {} ({:.2} % of the signal's spread)",
-                    m.n,
-                    num(m.at_lag, 4, ""),
-                    100.0 * m.at_lag / m.signal
-                )
-            }),
+            list(&|m| rms_share(m.at_lag, m.signal, " of the signal's spread")),
             measured.iter().all(|m| m.at_lag < 0.5 * m.error),
         ),
     ];

@@ -85,6 +85,7 @@ impl Snapshot {
 
     /// The primitive, as [`Learner::primitive`] would give it.
     pub fn to_primitive(&self, params: &LearnerParams, names: &[String]) -> Primitive {
+        let named = self.dofs.iter().zip(names);
         Primitive {
             format: FORMAT.to_owned(),
             version: VERSION,
@@ -94,15 +95,7 @@ impl Snapshot {
                 .iter()
                 .map(|&(omega, phase)| ClockState { omega, phase })
                 .collect(),
-            dofs: self
-                .dofs
-                .iter()
-                .zip(names)
-                .map(|(d, name)| DofState {
-                    name: name.clone(),
-                    ..d.clone()
-                })
-                .collect(),
+            dofs: named.map(|(d, name)| d.named(name)).collect(),
             quality: Some(self.quality.clone()),
         }
     }

@@ -100,6 +100,16 @@ fn unit_scale() -> f64 {
     1.0
 }
 
+impl DofState {
+    /// The same state under the name `name`.
+    pub fn named(&self, name: &str) -> DofState {
+        DofState {
+            name: name.to_owned(),
+            ..self.clone()
+        }
+    }
+}
+
 /// A learned movement primitive.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

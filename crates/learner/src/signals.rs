@@ -148,9 +148,48 @@ pub fn fig3_phase(t: f64) -> f64 {
     }
 }
 
+/// The smallest RMS of `y` against `f` shifted in time by any s in [0, period) (sampled in
+/// `steps` steps), over the samples of `y` at t = t0 + k·dt: the error of a shape whose phase
+/// origin is arbitrary. Returns (RMS, the best shift s).
+pub fn aligned_rms(
+    y: &[f64],
+    t0: f64,
+    dt: f64,
+    period: f64,
+    steps: usize,
+    f: impl Fn(f64) -> f64,
+) -> (f64, f64) {
+    (0..steps)
+        .map(|k| {
+            let s = period * k as f64 / steps as f64;
+            let sq: f64 = y
+                .iter()
+                .enumerate()
+                .map(|(i, v)| (v - f(t0 + i as f64 * dt + s)).powi(2))
+                .sum();
+            ((sq / y.len().max(1) as f64).sqrt(), s)
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .unwrap_or((f64::NAN, 0.0))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    const TAU_F: f64 = 2.0 * PI;
+
+    #[test]
+    fn aligned_rms_finds_the_shift_of_a_delayed_sine() {
+        // sin(2π(t − 0.03)) against sin 2πt: the best shift is 1 − 0.03 s, the error that of
+        // the shift's quantisation (1 ms in 1000 steps).
+        let dt = 0.01;
+        let y: Vec<f64> = (0..300)
+            .map(|k| (TAU_F * (5.0 + k as f64 * dt - 0.03)).sin())
+            .collect();
+        let (a, s) = aligned_rms(&y, 5.0, dt, 1.0, 1000, |t| (TAU_F * t).sin());
+        assert!(a < 0.02 && (s - (1.0 - 0.03)).abs() < 0.002, "{a} {s}");
+    }
 
     #[test]
     fn fig3_phase_is_the_integral_of_its_frequency() {

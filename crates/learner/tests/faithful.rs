@@ -118,18 +118,7 @@ fn aligned_replay_error(
             learner.y(0)
         })
         .collect();
-    let period = TAU / omega;
-    (0..2000)
-        .map(|k| {
-            let shift = period * k as f64 / 2000.0;
-            let sq: f64 = ys
-                .iter()
-                .enumerate()
-                .map(|(i, y)| (y - f(i as f64 * dt + shift)).powi(2))
-                .sum();
-            (sq / ys.len() as f64).sqrt()
-        })
-        .fold(f64::INFINITY, f64::min)
+    rhythm_learner::signals::aligned_rms(&ys, 0.0, dt, TAU / omega, 2000, f).0
 }
 
 #[test]

@@ -116,24 +116,6 @@ pub fn best_lag(
         .unwrap_or((0, f64::NAN))
 }
 
-/// The smallest RMS of `y` against `f` shifted in time by any s in [0, period) (sampled in 1000
-/// steps), over the samples of `y` at t = t0 + k·dt: the error of a shape whose phase origin
-/// is arbitrary. Returns (RMS, the best shift s).
-pub fn aligned_rms(y: &[f64], t0: f64, dt: f64, period: f64, f: impl Fn(f64) -> f64) -> (f64, f64) {
-    (0..1000)
-        .map(|k| {
-            let s = period * k as f64 / 1000.0;
-            let sq: f64 = y
-                .iter()
-                .enumerate()
-                .map(|(i, v)| (v - f(t0 + i as f64 * dt + s)).powi(2))
-                .sum();
-            ((sq / y.len().max(1) as f64).sqrt(), s)
-        })
-        .min_by(|a, b| a.0.total_cmp(&b.0))
-        .unwrap_or((f64::NAN, 0.0))
-}
-
 /// The period of v over t in [from, to), by autocorrelation: the shortest lag in
 /// [min_lag, max_lag] s whose normalised autocorrelation is within 5 % of the highest there.
 pub fn period(
@@ -286,8 +268,6 @@ mod tests {
         );
         let at1 = power[99];
         assert!((at1 - 1.0).abs() < 0.05, "a unit sine has power 1: {at1}");
-        let (a, s) = aligned_rms(&late[500..800], 5.0, dt, 1.0, f);
-        assert!(a < 0.02 && ((s - (1.0 - 0.03)).abs() < 0.002), "{a} {s}");
     }
 
     #[test]

@@ -32,6 +32,7 @@
 //! Forgetting stops while the trace of P exceeds N·P_max, so that directions the data do not
 //! visit (a replay, a pause) cannot wind P up without bound.
 
+use crate::isa::{Isa, dispatch};
 use crate::kernels::Activation;
 
 /// Bounds of the scale s before its power of two moves into Q.
@@ -57,6 +58,8 @@ pub struct GlobalRls {
     lambda: f64,
     p0: f64,
     p_max: f64,
+    /// The instruction set the update runs on.
+    isa: Isa,
 }
 
 impl GlobalRls {
@@ -83,6 +86,7 @@ impl GlobalRls {
             lambda,
             p0,
             p_max,
+            isa: Isa::detect(),
         };
         rls.reset_covariance();
         rls
@@ -102,44 +106,23 @@ impl GlobalRls {
                 }
             }
         });
-        let n = self.n;
-        let (active, phi) = (&self.active[..m], &self.phi[..m]);
-        // h = Q φ = Σ_j φ_j Q[j, ·] over the active j (Q is symmetric).
-        self.h.fill(0.0);
-        for (&j, &v) in active.iter().zip(phi) {
-            let row = &self.q[j * n..(j + 1) * n];
-            for (h, &q) in self.h.iter_mut().zip(row) {
-                *h += v * q;
-            }
-        }
-        let mut phi_h = 0.0;
-        let mut prediction = 0.0;
-        for (&j, &v) in active.iter().zip(phi) {
-            phi_h += v * self.h[j];
-            prediction += v * self.w[j];
-        }
-        let trace = self.s * (0..n).map(|i| self.q[i * n + i]).sum::<f64>();
-        let denominator = self.lambda + self.s * phi_h;
-        if !(denominator > 0.0 && denominator.is_finite()) {
+        let Some(trace) = update(
+            self.isa,
+            &mut self.q,
+            self.s,
+            self.lambda,
+            &self.active[..m],
+            &self.phi[..m],
+            f_targ,
+            &mut self.w,
+            &mut self.h,
+            &mut self.u,
+        ) else {
             // Q is no longer positive definite (rounding over a very long run): start P afresh.
             self.reset_covariance();
             return;
-        }
-        let c = self.s / denominator;
-        let error = f_targ - prediction;
-        // w ← w + c h e, and u = √c h.
-        let (ce, root_c) = (c * error, c.sqrt());
-        for ((w, u), &h) in self.w.iter_mut().zip(self.u.iter_mut()).zip(self.h.iter()) {
-            *w += ce * h;
-            *u = root_c * h;
-        }
-        // Q ← Q − u uᵀ, row by row.
-        for (row, &u_i) in self.q.chunks_exact_mut(n).zip(self.u.iter()) {
-            for (q, &u_j) in row.iter_mut().zip(self.u.iter()) {
-                *q -= u_i * u_j;
-            }
-        }
-        if trace <= n as f64 * self.p_max {
+        };
+        if trace <= self.n as f64 * self.p_max {
             self.s /= self.lambda;
         }
         if !(SCALE_RANGE.0..=SCALE_RANGE.1).contains(&self.s) {
@@ -186,6 +169,84 @@ impl GlobalRls {
     pub fn p(&self, i: usize, j: usize) -> f64 {
         self.s * self.q[i * self.n + j]
     }
+}
+
+dispatch! {
+    /// One update's arithmetic, for φ non-zero at the indices `active`: h = Qφ, then (unless
+    /// λ + s φᵀh is not a positive number, when nothing changes and None is returned) w and Q.
+    /// Returns the trace of P before the update.
+    fn update = update_body(
+        q: &mut [f64],
+        s: f64,
+        lambda: f64,
+        active: &[usize],
+        phi: &[f64],
+        f_targ: f64,
+        w: &mut [f64],
+        h: &mut [f64],
+        u: &mut [f64],
+    ) -> Option<f64>
+}
+
+#[inline(always)]
+#[expect(
+    clippy::too_many_arguments,
+    reason = "the update's state, borrowed field by field"
+)]
+fn update_body(
+    q: &mut [f64],
+    s: f64,
+    lambda: f64,
+    active: &[usize],
+    phi: &[f64],
+    f_targ: f64,
+    w: &mut [f64],
+    h: &mut [f64],
+    u: &mut [f64],
+) -> Option<f64> {
+    let n = w.len();
+    // h = Q φ = Σ_j φ_j Q[j, ·] over the active j (Q is symmetric), three rows a pass (the same
+    // sums in the same order as row by row, with a third of the loads and stores of h).
+    h.fill(0.0);
+    let row = |j: usize| &q[j * n..(j + 1) * n];
+    let (mut rows, mut values) = (active.chunks_exact(3), phi.chunks_exact(3));
+    for (j, v) in (&mut rows).zip(&mut values) {
+        let (q0, q1, q2) = (row(j[0]), row(j[1]), row(j[2]));
+        for (((h, &a), &b), &c) in h.iter_mut().zip(q0).zip(q1).zip(q2) {
+            *h = ((*h + v[0] * a) + v[1] * b) + v[2] * c;
+        }
+    }
+    for (&j, &v) in rows.remainder().iter().zip(values.remainder()) {
+        for (h, &q) in h.iter_mut().zip(row(j)) {
+            *h += v * q;
+        }
+    }
+    let mut phi_h = 0.0;
+    let mut prediction = 0.0;
+    for (&j, &v) in active.iter().zip(phi) {
+        phi_h += v * h[j];
+        prediction += v * w[j];
+    }
+    let trace = s * (0..n).map(|i| q[i * n + i]).sum::<f64>();
+    let denominator = lambda + s * phi_h;
+    if !(denominator > 0.0 && denominator.is_finite()) {
+        return None;
+    }
+    let c = s / denominator;
+    let error = f_targ - prediction;
+    // w ← w + c h e, and u = √c h.
+    let (ce, root_c) = (c * error, c.sqrt());
+    for ((w, u), &h) in w.iter_mut().zip(u.iter_mut()).zip(h.iter()) {
+        *w += ce * h;
+        *u = root_c * h;
+    }
+    // Q ← Q − u uᵀ, row by row.
+    for (row, &u_i) in q.chunks_exact_mut(n).zip(u.iter()) {
+        for (q, &u_j) in row.iter_mut().zip(u.iter()) {
+            *q -= u_i * u_j;
+        }
+    }
+    Some(trace)
 }
 
 #[cfg(test)]
@@ -342,6 +403,27 @@ mod tests {
         }
         assert!(worst_f < 1e-9, "f differs by {worst_f:e}");
         assert!(worst_v < 1e-9, "φᵀPφ differs by {worst_v:e} of itself");
+    }
+
+    #[test]
+    fn the_avx2_build_gives_the_baseline_builds_bits() {
+        // Where the CPU has no AVX2 both run the baseline build and the test holds trivially.
+        let n = 25;
+        let kernels = Kernels::new(n, 2.5 * n as f64);
+        let mut fast = GlobalRls::new(n, 1.0, 0.995, 1e6);
+        let mut baseline = fast.clone();
+        baseline.isa = Isa::Baseline;
+        let mut a = Activation::new(n);
+        for t in 0..20_000 {
+            let phase = (0.0137 * t as f64 * TAU).rem_euclid(TAU);
+            kernels.activate(phase, &mut a);
+            let target = phase.sin() + 0.3 * (4.0 * phase).cos();
+            fast.update_active(&a, target, 1.1);
+            baseline.update_active(&a, target, 1.1);
+        }
+        assert_eq!(fast.weights(), baseline.weights());
+        assert_eq!(fast.q, baseline.q);
+        assert_eq!(fast.s, baseline.s);
     }
 
     #[test]

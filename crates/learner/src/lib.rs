@@ -27,6 +27,7 @@ pub mod canonical;
 pub mod derivative;
 pub mod fastmath;
 pub mod global_rls;
+mod isa;
 pub mod kernels;
 pub mod learner;
 pub mod lwr;

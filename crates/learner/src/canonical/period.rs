@@ -16,6 +16,8 @@
 //! The period is then measured again at the dip of its highest multiple in range, k times more
 //! finely: a 5 Hz fundamental spans only 5 decimated samples, its twentieth multiple 100.
 
+use crate::isa::{Isa, dispatch};
+
 /// When two dips of d' repeat as well as each other: the shortest lag among the dips that repeat
 /// as well as the deepest is the period. A signal that repeats approximately at one period and
 /// exactly at a multiple of it (a walk's steps and its strides) reads as the multiple when the
@@ -61,6 +63,9 @@ impl Margin {
 /// The supervisor evaluates its estimate every this many seconds.
 pub const EVALUATION_INTERVAL: f64 = 0.2;
 
+/// 2⁻⁵⁴: 1 − x rounds to exactly 1 for any x below it.
+const NEGLIGIBLE_BESIDE_ONE: f64 = f64::EPSILON / 4.0;
+
 /// What the supervisor concludes from the last few seconds.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PeriodEstimate {
@@ -98,8 +103,9 @@ pub struct PeriodSupervisor {
     margin: Margin,
     evaluate_every: usize,
     since_evaluation: usize,
-    /// Scratch for d'.
+    /// Scratch for d' and for the running sums of d(τ) it is relative to.
     dn: Box<[f64]>,
+    running: Box<[f64]>,
     estimate: PeriodEstimate,
 }
 
@@ -139,6 +145,7 @@ impl PeriodSupervisor {
             evaluate_every: ((EVALUATION_INTERVAL / dt_dec).round() as usize).max(1),
             since_evaluation: 0,
             dn: vec![0.0; lags].into(),
+            running: vec![0.0; lags].into(),
             estimate: PeriodEstimate {
                 period: None,
                 aperiodicity: 1.0,
@@ -298,23 +305,37 @@ impl PeriodSupervisor {
             .differences
             .lags()
             .min(2 * self.differences.count() / 3);
-        let mut cumulative = 0.0;
         // ρ^m for lag 1, then one factor 1/ρ fewer per lag (m falls by one).
         let mut rho_m =
             crate::fastmath::exp(self.differences.count().saturating_sub(1) as f64 * self.rho.ln());
-        let inv_rho = 1.0 / self.rho;
+        let (inv_rho, one_minus_rho) = (1.0 / self.rho, 1.0 - self.rho);
+        // First d(τ) / weight and its running sum (serial), then d' = d τ / Σ (lag by lag, on
+        // vectors): one division in each loop.
         let differences = &self.differences.d()[..lags];
-        for (tau, (&d, dn)) in differences.iter().zip(self.dn.iter_mut()).enumerate() {
-            let w = (1.0 - rho_m) / (1.0 - self.rho);
-            rho_m = (rho_m * inv_rho).min(1.0);
-            let d = if w > 0.0 { d / w } else { 0.0 };
-            cumulative += d;
-            let tau = (tau + 1) as f64;
-            *dn = if cumulative > 0.0 {
-                d * tau / cumulative
+        let (dn, sums) = (&mut self.dn[..lags], &mut self.running[..lags]);
+        let mut cumulative = 0.0;
+        for (tau, ((&d, dn), sum)) in differences
+            .iter()
+            .zip(dn.iter_mut())
+            .zip(sums.iter_mut())
+            .enumerate()
+        {
+            // 1 − ρ^m rounds to exactly 1 below 2⁻⁵⁴: the division is skipped, not changed.
+            let d = if rho_m < NEGLIGIBLE_BESIDE_ONE {
+                d * one_minus_rho
+            } else if rho_m < 1.0 {
+                d * one_minus_rho / (1.0 - rho_m)
             } else {
-                1.0
+                0.0
             };
+            rho_m = (rho_m * inv_rho).min(1.0);
+            cumulative += d;
+            *dn = d * (tau + 1) as f64;
+            *sum = cumulative;
+        }
+        for (dn, &sum) in dn.iter_mut().zip(sums.iter()) {
+            let relative = *dn / sum;
+            *dn = if sum > 0.0 { relative } else { 1.0 };
         }
         let mean_d = cumulative / lags as f64;
         // The mean squared difference of an aperiodic signal is twice its variance.
@@ -361,6 +382,19 @@ impl PeriodSupervisor {
     }
 }
 
+dispatch! {
+    /// d(τ) ← ρ d(τ) + (x − x_{−τ})² for the lags of `d`, `older` holding x_{−τ}.
+    fn accumulate = accumulate_body(d: &mut [f64], older: &[f64], x: f64, rho: f64)
+}
+
+#[inline(always)]
+fn accumulate_body(d: &mut [f64], older: &[f64], x: f64, rho: f64) {
+    for (d, old) in d.iter_mut().zip(older) {
+        let diff = x - old;
+        *d = rho * *d + diff * diff;
+    }
+}
+
 /// The difference function d(τ) = Σ_j ρ^{n−j} (x_j − x_{j−τ})² of a sample stream for the lags
 /// τ = 1..=L, kept up to date with L multiply-adds a sample.
 #[derive(Debug, Clone)]
@@ -372,6 +406,8 @@ struct Differences {
     count: usize,
     /// d(τ) at index τ − 1.
     d: Box<[f64]>,
+    /// The instruction set the update runs on.
+    isa: Isa,
 }
 
 impl Differences {
@@ -381,6 +417,7 @@ impl Differences {
             head: 0,
             count: 0,
             d: vec![0.0; lags].into(),
+            isa: Isa::detect(),
         }
     }
 
@@ -393,10 +430,7 @@ impl Differences {
         self.x[self.head + cap] = x;
         let filled = self.count.min(self.d.len());
         let older = &self.x[self.head + 1..self.head + 1 + filled];
-        for (d, old) in self.d[..filled].iter_mut().zip(older) {
-            let diff = x - old;
-            *d = rho * *d + diff * diff;
-        }
+        accumulate(self.isa, &mut self.d[..filled], older, x, rho);
         self.count += 1;
     }
 
@@ -504,6 +538,21 @@ mod tests {
 
     fn supervisor() -> PeriodSupervisor {
         PeriodSupervisor::new(0.01, 4, 0.15, 4.0, 4.0, 0.2)
+    }
+
+    #[test]
+    fn the_avx2_build_gives_the_baseline_builds_bits() {
+        // Where the CPU has no AVX2 both run the baseline build and the test holds trivially.
+        let mut fast = supervisor();
+        let mut baseline = supervisor();
+        baseline.differences.isa = Isa::Baseline;
+        for k in 0..6000 {
+            let t = k as f64 * 0.01;
+            let x = Signal::Fig8.value(t) + 0.1 * (0.3 * TAU * t).sin();
+            assert_eq!(fast.push(x), baseline.push(x));
+            assert_eq!(fast.estimate(), baseline.estimate());
+        }
+        assert_eq!(fast.differences.d(), baseline.differences.d());
     }
 
     fn run(f: impl Fn(f64) -> f64, seconds: f64) -> PeriodEstimate {

@@ -7,6 +7,9 @@
 //! * sin_cos: x = k·π/32 + r, |r| ≤ π/64; (sin, cos)(x) from (sin, cos)(kπ/32) and (sin, cos)(r).
 //! * exp: x = (32 n + j)·ln2/32 + r, |r| ≤ ln2/64; e^x = 2ⁿ · 2^{j/32} · e^r.
 //!
+//! `exp_branchless` has no table and no branch, so that the kernels' window of them runs on vectors:
+//! e^x = 2ⁿ · e^r with |r| ≤ ln2/2 and a longer series.
+//!
 //! The tables are computed at compile time by `const fn` series, so nothing runs at start-up. The
 //! tests compare both functions with `std` over their whole domain; outside it they defer to `std`.
 
@@ -134,6 +137,48 @@ pub fn exp(x: f64) -> f64 {
     p * EXP2_TABLE[(k & 31) as usize] * two_n
 }
 
+/// 1/n! for n = 0..=13.
+const INVERSE_FACTORIALS: [f64; 14] = {
+    let mut t = [1.0; 14];
+    let mut n = 1;
+    while n < 14 {
+        t[n] = t[n - 1] / n as f64;
+        n += 1;
+    }
+    t
+};
+
+/// e^x for −700 ≤ x ≤ 700 (outside: not e^x), without a table or a branch, so that a loop of
+/// them runs on vectors: x = n·ln2 + r with |r| ≤ ln2/2, e^x = 2ⁿ · e^r with e^r by its Taylor
+/// series to r¹³ (remainder below 5·10⁻¹⁸), evaluated by Estrin's scheme for a short dependency
+/// chain.
+#[inline(always)]
+pub fn exp_branchless(x: f64) -> f64 {
+    let shifted = x * (1.0 / LN_2) + ROUNDER;
+    let k = shifted - ROUNDER;
+    let r = (x - k * LN2_HI) - k * LN2_LO;
+    let c = &INVERSE_FACTORIALS;
+    let r2 = r * r;
+    let r4 = r2 * r2;
+    let r8 = r4 * r4;
+    let p01 = c[0] + c[1] * r;
+    let p23 = c[2] + c[3] * r;
+    let p45 = c[4] + c[5] * r;
+    let p67 = c[6] + c[7] * r;
+    let p89 = c[8] + c[9] * r;
+    let p1011 = c[10] + c[11] * r;
+    let p1213 = c[12] + c[13] * r;
+    let p03 = p01 + p23 * r2;
+    let p47 = p45 + p67 * r2;
+    let p811 = p89 + p1011 * r2;
+    let p07 = p03 + p47 * r4;
+    let p813 = p811 + p1213 * r4;
+    let p = p07 + p813 * r8;
+    // n sits in the low bits of `shifted` (1.5·2⁵² + n): 2ⁿ from its exponent field n + 1023.
+    let n = shifted.to_bits().wrapping_sub(ROUNDER.to_bits());
+    p * f64::from_bits(n.wrapping_add(1023) << 52)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -196,6 +241,20 @@ mod tests {
             worst = worst.max(ulps(exp(x), x.exp()));
         }
         assert!(worst < 4.0, "largest error {worst} ulp");
+        let mut worst = 0.0f64;
+        for i in 0..=2_000_000 {
+            let x = -700.0 + 1400.0 * i as f64 / 2e6;
+            worst = worst.max(ulps(exp_branchless(x), x.exp()));
+        }
+        for i in 0..=1_000_000 {
+            let x = -40.0 * i as f64 / 1e6;
+            worst = worst.max(ulps(exp_branchless(x), x.exp()));
+        }
+        assert!(
+            worst < 4.0,
+            "largest error of the branchless exp {worst} ulp"
+        );
+        assert_eq!(exp_branchless(0.0), 1.0);
         assert_eq!(exp(0.0), 1.0);
         assert_eq!(exp(-800.0), 0.0);
         assert!(exp(f64::NAN).is_nan());

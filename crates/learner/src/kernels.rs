@@ -1,10 +1,12 @@
 //! The periodic Gaussian-like kernels Ψ_i of eq. (10), evaluated only where they are not negligible.
 //!
 //! Ψ_i(Φ) = exp(h (cos(Φ − c_i) − 1)), c_i = 2π i / N. The cosine is expanded as
-//! cos Φ cos c_i + sin Φ sin c_i, so one `sin_cos` per evaluation serves every kernel. Kernels whose
-//! exponent is below −[`CUTOFF`] (Ψ < 7·10⁻¹³, relative to the nearest kernel's Ψ ≥ e^{−h π²/2N²})
-//! are set to exactly zero and their `exp` is skipped: with the paper's h = 2.5 N, 9 of the 25.
+//! cos Φ cos c_i + sin Φ sin c_i, so one `sin_cos` per evaluation serves every kernel. Only the
+//! window of kernels that can be above the cut-off is evaluated (with the paper's h = 2.5 N, 9 of
+//! the 25), with a branch-free `exp` on vectors; those whose exponent is below −[`CUTOFF`]
+//! (Ψ < 7·10⁻¹³, relative to the nearest kernel's Ψ ≥ e^{−h π²/2N²}) are then set to exactly zero.
 
+use crate::isa::{Isa, dispatch};
 use std::f64::consts::TAU;
 
 /// Exponents below −CUTOFF give Ψ = 0 exactly (e^−28 ≈ 6.9·10⁻¹³).
@@ -84,6 +86,8 @@ pub struct Kernels {
     /// Kernels farther than `reach` indices from the nearest centre are below the cut-off.
     reach: usize,
     span: usize,
+    /// The instruction set the kernels are evaluated on.
+    isa: Isa,
 }
 
 impl Kernels {
@@ -116,6 +120,7 @@ impl Kernels {
             n,
             reach,
             span,
+            isa: Isa::detect(),
         }
     }
 
@@ -163,18 +168,14 @@ impl Kernels {
             nearest + n - back
         };
         let range = first..first + self.span;
-        let coefficients = self.h_cos_c[range.clone()].iter().zip(&self.h_sin_c[range]);
-        let mut sum = 0.0;
-        for (p, (hc, hs)) in a.window[..self.span].iter_mut().zip(coefficients) {
-            let arg = c * hc + s * hs - self.h;
-            let v = if arg > -CUTOFF {
-                crate::fastmath::exp(arg)
-            } else {
-                0.0
-            };
-            *p = v;
-            sum += v;
-        }
+        let sum = evaluate(
+            self.isa,
+            &mut a.window[..self.span],
+            &self.h_cos_c[range.clone()],
+            &self.h_sin_c[range],
+            (c, s),
+            self.h,
+        );
         (a.first, a.len, a.sum) = (first, self.span, sum);
     }
 
@@ -185,6 +186,36 @@ impl Kernels {
         psi.copy_from_slice(&a.to_dense());
         a.sum
     }
+}
+
+dispatch! {
+    /// Ψ of a window of kernels at (cos Φ, sin Φ) into `window`, zero below the cut-off; returns
+    /// their sum.
+    fn evaluate = evaluate_body(
+        window: &mut [f64],
+        h_cos_c: &[f64],
+        h_sin_c: &[f64],
+        cos_sin: (f64, f64),
+        h: f64,
+    ) -> f64
+}
+
+#[inline(always)]
+fn evaluate_body(
+    window: &mut [f64],
+    h_cos_c: &[f64],
+    h_sin_c: &[f64],
+    (c, s): (f64, f64),
+    h: f64,
+) -> f64 {
+    // Every kernel of the window is evaluated (at no less than the cut-off) and then selected:
+    // no branch, so the window runs on vectors.
+    for ((p, &hc), &hs) in window.iter_mut().zip(h_cos_c).zip(h_sin_c) {
+        let arg = c * hc + s * hs - h;
+        let v = crate::fastmath::exp_branchless(arg.max(-CUTOFF));
+        *p = if arg > -CUTOFF { v } else { 0.0 };
+    }
+    window.iter().sum()
 }
 
 #[cfg(test)]
@@ -239,6 +270,22 @@ mod tests {
             let w: Vec<f64> = (0..25).map(|i| i as f64).collect();
             let direct: f64 = full.iter().zip(&w).map(|(p, w)| p * w).sum::<f64>() / sum;
             assert!((a.mean(&w) - direct).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn the_avx2_build_gives_the_baseline_builds_bits() {
+        // Where the CPU has no AVX2 both run the baseline build and the test holds trivially.
+        let fast = Kernels::new(25, 62.5);
+        let mut baseline = fast.clone();
+        baseline.isa = Isa::Baseline;
+        let (mut a, mut b) = (Activation::new(25), Activation::new(25));
+        for j in 0..5000 {
+            let phase = 0.00731 * j as f64;
+            fast.activate(phase, &mut a);
+            baseline.activate(phase, &mut b);
+            assert_eq!(a.to_dense(), b.to_dense());
+            assert_eq!(a.sum(), b.sum());
         }
     }
 

@@ -231,28 +231,19 @@ mod tests {
 
     #[test]
     fn exp_matches_std_to_a_few_ulps() {
-        let mut worst = 0.0f64;
-        for i in 0..=2_000_000 {
-            let x = -700.0 + 1400.0 * i as f64 / 2e6;
-            worst = worst.max(ulps(exp(x), x.exp()));
-        }
-        for i in 0..=1_000_000 {
-            let x = -40.0 * i as f64 / 1e6;
-            worst = worst.max(ulps(exp(x), x.exp()));
-        }
-        assert!(worst < 4.0, "largest error {worst} ulp");
-        let mut worst = 0.0f64;
-        for i in 0..=2_000_000 {
-            let x = -700.0 + 1400.0 * i as f64 / 2e6;
-            worst = worst.max(ulps(exp_branchless(x), x.exp()));
-        }
-        for i in 0..=1_000_000 {
-            let x = -40.0 * i as f64 / 1e6;
-            worst = worst.max(ulps(exp_branchless(x), x.exp()));
-        }
+        // The largest error over [−700, 700] and, finely, over the kernels' [−40, 0].
+        let worst = |f: fn(f64) -> f64| {
+            let wide = (0..=2_000_000).map(|i| -700.0 + 1400.0 * i as f64 / 2e6);
+            let fine = (0..=1_000_000).map(|i| -40.0 * i as f64 / 1e6);
+            wide.chain(fine)
+                .map(|x| ulps(f(x), x.exp()))
+                .fold(0.0f64, f64::max)
+        };
+        let (table, branchless) = (worst(exp), worst(exp_branchless));
+        assert!(table < 4.0, "largest error {table} ulp");
         assert!(
-            worst < 4.0,
-            "largest error of the branchless exp {worst} ulp"
+            branchless < 4.0,
+            "largest error of the branchless exp {branchless} ulp"
         );
         assert_eq!(exp_branchless(0.0), 1.0);
         assert_eq!(exp(0.0), 1.0);
